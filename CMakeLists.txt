@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.25)
+
+# The version lives in include/wonder/version.hpp; read it so there is one place to bump.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/include/wonder/version.hpp" wonder_version_header)
+foreach(part MAJOR MINOR PATCH)
+  string(REGEX MATCH "#define WONDER_VERSION_${part} ([0-9]+)" _ "${wonder_version_header}")
+  set(wonder_version_${part} "${CMAKE_MATCH_1}")
+endforeach()
+
+project(wonder
+  VERSION ${wonder_version_MAJOR}.${wonder_version_MINOR}.${wonder_version_PATCH}
+  DESCRIPTION "Header-only multi-agent trajectory negotiation (WONDER) with a radio simulator"
+  LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(WONDER_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(WONDER_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
+option(WONDER_BUILD_BENCH "Build the Google Benchmark programs" OFF)
+option(WONDER_WITH_RADIO "Provide wonder::radio (needs Embree 3)" ON)
+option(WONDER_WITH_LEARN "Provide wonder::learn (needs Eigen 3.4)" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every public header must compile on its own (STYLE §2.6).
+if(WONDER_BUILD_TESTS)
+  set(CMAKE_VERIFY_INTERFACE_HEADER_SETS ON)
+endif()
+
+# ---- wonder::wonder: the core, depends on nothing -------------------------------------------
+file(GLOB wonder_core_headers CONFIGURE_DEPENDS
+  "${PROJECT_SOURCE_DIR}/include/wonder/*.hpp"
+  "${PROJECT_SOURCE_DIR}/include/wonder/core/*.hpp"
+  "${PROJECT_SOURCE_DIR}/include/wonder/concepts/*.hpp"
+  "${PROJECT_SOURCE_DIR}/include/wonder/negotiation/*.hpp"
+  "${PROJECT_SOURCE_DIR}/include/wonder/reference/*.hpp"
+  "${PROJECT_SOURCE_DIR}/include/wonder/diagnostics/*.hpp")
+add_library(wonder INTERFACE)
+add_library(wonder::wonder ALIAS wonder)
+target_sources(wonder INTERFACE
+  FILE_SET HEADERS BASE_DIRS "${PROJECT_SOURCE_DIR}/include" FILES ${wonder_core_headers})
+target_compile_features(wonder INTERFACE cxx_std_20)
+set(wonder_installed_targets wonder)
+set(wonder_components "")
+
+# ---- wonder::radio: the RadioDynamics simulator (Embree) -----------------------------------
+if(WONDER_WITH_RADIO)
+  include(cmake/WonderRadio.cmake)
+endif()
+
+# ---- wonder::learn: JEPA world model and PPO election (Eigen) ------------------------------
+if(WONDER_WITH_LEARN)
+  include(cmake/WonderLearn.cmake)
+endif()
+
+# ---- Warnings for our own programs only, never for the exported targets ----------------------
+add_library(wonder_project_settings INTERFACE)
+target_compile_options(wonder_project_settings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wconversion -Wno-sign-conversion)
+
+# ---- Install and package --------------------------------------------------------------------
+install(TARGETS ${wonder_installed_targets} EXPORT wonderTargets
+  FILE_SET HEADERS DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT wonderTargets NAMESPACE wonder:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wonder)
+configure_package_config_file(cmake/wonderConfig.cmake.in
+  "${PROJECT_BINARY_DIR}/wonderConfig.cmake"
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wonder)
+# Header-only: any compiler may use it, so the version file is architecture independent.
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/wonderConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES "${PROJECT_BINARY_DIR}/wonderConfig.cmake"
+  "${PROJECT_BINARY_DIR}/wonderConfigVersion.cmake"
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wonder)
+
+if(WONDER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(WONDER_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(WONDER_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,22 @@
+# bench/<name>.bench.cpp -> wonder_bench_<name>. Names starting with radio_ link wonder::radio,
+# learn_ link wonder::learn. Each program runs its naive baseline in the same binary.
+find_package(benchmark REQUIRED CONFIG)
+file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.bench.cpp")
+foreach(source IN LISTS bench_sources)
+  get_filename_component(name "${source}" NAME)
+  string(REPLACE ".bench.cpp" "" name "${name}")
+  set(target wonder_bench_${name})
+  add_executable(${target} "${source}")
+  target_link_libraries(${target} PRIVATE wonder::wonder benchmark::benchmark_main
+    wonder_project_settings)
+  if(name MATCHES "^radio_")
+    if(NOT TARGET wonder::radio)
+      continue()
+    endif()
+    target_link_libraries(${target} PRIVATE wonder::radio)
+  elseif(name MATCHES "^learn_")
+    target_link_libraries(${target} PRIVATE wonder::learn)
+  endif()
+  target_compile_definitions(${target} PRIVATE
+    WONDER_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+endforeach()

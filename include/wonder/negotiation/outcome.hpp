@@ -1,0 +1,146 @@
+//! @file outcome.hpp
+//! @brief Status enums, traffic counters and the per-round and final records of a negotiation.
+#ifndef WONDER_NEGOTIATION_OUTCOME_HPP
+#define WONDER_NEGOTIATION_OUTCOME_HPP
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <wonder/core/plan.hpp>
+#include <wonder/core/proposal.hpp>
+
+namespace wonder {
+
+//! Why a negotiation stopped.
+enum class NegotiationStatus {
+    round_limit,  ///< R rounds ran
+    ended,        ///< every subgraph elected End Negotiation (or had already)
+    all_committed,  ///< no active agent was left
+};
+
+[[nodiscard]] constexpr const char* to_string(NegotiationStatus status) noexcept {
+    switch (status) {
+        case NegotiationStatus::round_limit:
+            return "round_limit";
+        case NegotiationStatus::ended:
+            return "ended";
+        case NegotiationStatus::all_committed:
+            return "all_committed";
+    }
+    return "?";
+}
+
+//! Where an agent's entry in the final plan came from.
+enum class PlanSource : std::uint8_t {
+    committed,   ///< elected and committed in some round
+    best_local,  ///< fallback: its best local proposal under the final context
+    hover,       ///< fallback: the hover candidate
+    base,        ///< no choice: the base plan (keep_base, or nothing feasible)
+};
+
+//! A subgraph's election in one round.
+enum class VoteKind : std::uint8_t {
+    proposal,  ///< elected a proposal of its pool
+    end,       ///< elected End Negotiation this round (the subgraph stops from now on)
+    abstain,   ///< had already ended, so took no part
+};
+
+struct SubgraphVote {
+    VoteKind kind = VoteKind::abstain;
+    ProposalKey key{};  ///< the elected proposal when kind == proposal
+    friend bool operator==(const SubgraphVote&, const SubgraphVote&) = default;
+};
+
+//! Kinds of message the protocol sends, for the traffic counters.
+enum class MessageKind : std::uint8_t {
+    local = 0,  ///< an agent's local Top-K to its subgraph
+    relay = 1,  ///< a subgraph pool crossing to another subgraph or forwarded inside one
+    vote = 2,   ///< election results on their way to the proposals' home subgraphs
+    announce = 3,  ///< committed trajectories on their way to the agents that re-score
+};
+inline constexpr std::size_t message_kind_count = 4;
+
+[[nodiscard]] constexpr const char* to_string(MessageKind kind) noexcept {
+    switch (kind) {
+        case MessageKind::local:
+            return "local";
+        case MessageKind::relay:
+            return "relay";
+        case MessageKind::vote:
+            return "vote";
+        case MessageKind::announce:
+            return "announce";
+    }
+    return "?";
+}
+
+//! What crossed the air, per message kind. A transmission is one multicast; a delivery is one
+//! recipient hearing it. Proposal counts and bits are the `eq:proposal_packet` payload only;
+//! `bits_sent` adds message headers, so it is the exact on-air total.
+struct Traffic {
+    std::array<std::size_t, message_kind_count> transmissions{};
+    std::array<std::size_t, message_kind_count> deliveries{};
+    std::array<std::size_t, message_kind_count> bits_sent{};
+    std::array<std::size_t, message_kind_count> proposals_sent{};
+    std::array<std::size_t, message_kind_count> proposal_bits_sent{};
+
+    [[nodiscard]] static std::size_t sum(const std::array<std::size_t, message_kind_count>& a) {
+        std::size_t total = 0;
+        for (const std::size_t value : a) {
+            total += value;
+        }
+        return total;
+    }
+    [[nodiscard]] std::size_t total_transmissions() const { return sum(transmissions); }
+    [[nodiscard]] std::size_t total_bits() const { return sum(bits_sent); }
+    [[nodiscard]] std::size_t total_proposals() const { return sum(proposals_sent); }
+    [[nodiscard]] std::size_t total_proposal_bits() const { return sum(proposal_bits_sent); }
+
+    Traffic& operator+=(const Traffic& other) {
+        for (std::size_t k = 0; k < message_kind_count; ++k) {
+            transmissions[k] += other.transmissions[k];
+            deliveries[k] += other.deliveries[k];
+            bits_sent[k] += other.bits_sent[k];
+            proposals_sent[k] += other.proposals_sent[k];
+            proposal_bits_sent[k] += other.proposal_bits_sent[k];
+        }
+        return *this;
+    }
+    friend bool operator==(const Traffic&, const Traffic&) = default;
+};
+
+//! Everything observable about one round, for Observers, tests and experiments.
+template <class Trajectory>
+struct RoundRecord {
+    std::uint32_t round = 0;
+    //! Local Top-K_c of every agent that proposed (empty for the others), by agent.
+    std::vector<std::vector<Proposal<Trajectory>>> local;
+    //! Subgraph pools after deterministic reduction, by subgraph.
+    std::vector<std::vector<Proposal<Trajectory>>> pools;
+    //! Each subgraph's view after relay-bounded aggregation, by subgraph.
+    std::vector<std::vector<Proposal<Trajectory>>> views;
+    //! Each subgraph's election, by subgraph.
+    std::vector<SubgraphVote> votes;
+    //! What committed this round, ordered by agent id.
+    std::vector<Commit<Trajectory>> commits;
+    //! What the round sent (zero for the centralised reference).
+    Traffic traffic;
+};
+
+//! The outcome of one negotiation: the joint plan and how it came about.
+template <class Trajectory>
+struct NegotiationResult {
+    JointPlan plan;
+    std::vector<PlanSource> source;  ///< by agent
+    std::vector<Commit<Trajectory>> commits;  ///< ordered by (round, agent)
+    std::size_t rounds_run = 0;
+    NegotiationStatus status = NegotiationStatus::round_limit;
+    Traffic traffic;  ///< zero for the centralised reference
+};
+
+}  // namespace wonder
+
+#endif  // WONDER_NEGOTIATION_OUTCOME_HPP
