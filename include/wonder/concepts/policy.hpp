@@ -49,7 +49,7 @@ private:
 struct ElectionInfo {
     std::uint32_t round = 1;        ///< 1-based round
     std::uint32_t round_limit = 1;  ///< R
-    std::uint64_t seed = 0;         ///< shared by every agent in this round (derive_seed(seed, round))
+    std::uint64_t seed = 0;  ///< shared by every agent in this round (derive_seed(seed, round))
 };
 
 template <class P, class Trajectory>

@@ -31,8 +31,8 @@ enum class Fallback {
 
 //! Parameters of one negotiation (`tab:training_params`). Defaults are the paper's.
 struct NegotiationParams {
-    std::size_t k_c = 3;    ///< proposals kept by every Top-K reduction (K_c >= 1)
-    std::size_t k_dep = 2;  ///< relay depth in subgraph hops (K_dep >= 0)
+    std::size_t k_c = 3;     ///< proposals kept by every Top-K reduction (K_c >= 1)
+    std::size_t k_dep = 2;   ///< relay depth in subgraph hops (K_dep >= 0)
     std::size_t rounds = 3;  ///< round limit R (R = 0 runs no round: only the fallback)
     Fallback fallback = Fallback::best_local;
     std::uint64_t seed = 0;  ///< shared seed from which stochastic policies draw, per round

@@ -62,8 +62,8 @@ private:
 
 //! What a PlanEvaluator says of a plan: its metric vector, balanced score and connectivity.
 struct PlanValue {
-    double score = 0.0;         ///< the balanced score J
-    double connectivity = 1.0;  ///< C in [0, 1]; 1 when every agent reaches a root
+    double score = 0.0;           ///< the balanced score J
+    double connectivity = 1.0;    ///< C in [0, 1]; 1 when every agent reaches a root
     std::vector<double> metrics;  ///< the metric vector the score is built from (may be empty)
 };
 

@@ -32,16 +32,28 @@ concept EncodableTrajectory = std::copyable<T> && std::default_initializable<T> 
     { TrajectoryCodec<T>::decode(reader) } -> std::same_as<T>;
 };
 
+namespace detail {
+template <class T, bool = std::is_enum_v<T>>
+struct integer_of {
+    using type = T;
+};
+template <class T>
+struct integer_of<T, true> {
+    using type = std::underlying_type_t<T>;
+};
+//! The unsigned integer with T's bits (T integral or enum).
+template <class T>
+using unsigned_bits_t = std::make_unsigned_t<typename integer_of<T>::type>;
+}  // namespace detail
+
 template <class T>
 struct TrajectoryCodec<T, std::enable_if_t<std::is_integral_v<T> || std::is_enum_v<T>>> {
     static void encode(BitWriter& writer, const T& value) {
-        using U = std::make_unsigned_t<
-            std::conditional_t<std::is_enum_v<T>, std::underlying_type_t<T>, T>>;
+        using U = detail::unsigned_bits_t<T>;
         writer.write(static_cast<std::uint64_t>(static_cast<U>(value)), sizeof(T) * 8);
     }
     static T decode(BitReader& reader) {
-        using U = std::make_unsigned_t<
-            std::conditional_t<std::is_enum_v<T>, std::underlying_type_t<T>, T>>;
+        using U = detail::unsigned_bits_t<T>;
         return static_cast<T>(static_cast<U>(reader.read(sizeof(T) * 8)));
     }
 };

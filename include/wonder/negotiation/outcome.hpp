@@ -16,8 +16,8 @@ namespace wonder {
 
 //! Why a negotiation stopped.
 enum class NegotiationStatus {
-    round_limit,  ///< R rounds ran
-    ended,        ///< every subgraph elected End Negotiation (or had already)
+    round_limit,    ///< R rounds ran
+    ended,          ///< every subgraph elected End Negotiation (or had already)
     all_committed,  ///< no active agent was left
 };
 
@@ -56,9 +56,9 @@ struct SubgraphVote {
 
 //! Kinds of message the protocol sends, for the traffic counters.
 enum class MessageKind : std::uint8_t {
-    local = 0,  ///< an agent's local Top-K to its subgraph
-    relay = 1,  ///< a subgraph pool crossing to another subgraph or forwarded inside one
-    vote = 2,   ///< election results on their way to the proposals' home subgraphs
+    local = 0,     ///< an agent's local Top-K to its subgraph
+    relay = 1,     ///< a subgraph pool crossing to another subgraph or forwarded inside one
+    vote = 2,      ///< election results on their way to the proposals' home subgraphs
     announce = 3,  ///< committed trajectories on their way to the agents that re-score
 };
 inline constexpr std::size_t message_kind_count = 4;
@@ -134,7 +134,7 @@ struct RoundRecord {
 template <class Trajectory>
 struct NegotiationResult {
     JointPlan plan;
-    std::vector<PlanSource> source;  ///< by agent
+    std::vector<PlanSource> source;           ///< by agent
     std::vector<Commit<Trajectory>> commits;  ///< ordered by (round, agent)
     std::size_t rounds_run = 0;
     NegotiationStatus status = NegotiationStatus::round_limit;

@@ -1,0 +1,526 @@
+//! @file agent.hpp
+//! @brief One agent of the negotiation protocol: a state machine from inbox to outbox.
+//!
+//! A round (`alg:inference_proposal_election`, one iteration of its loop) is a fixed schedule of
+//! synchronous slots that every agent knows, so no agent needs a clock from anyone else:
+//!
+//! | stage | slots | what an agent sends |
+//! |---|---|---|
+//! | local Top-K | 1 | an active agent multicasts its local Top-K_c to its subgraph |
+//! | relay, hop h = 1..K_dep | 2 per hop | *cross*: a border agent sends its subgraph's pool to its
+//! neighbours in other subgraphs; *intra*: an agent that heard something new forwards it to its
+//! subgraph | | election | 0 | every member elects on the (identical) subgraph pool | | votes,
+//! K_dep hops | 2 per hop | the proposals elected nearby, flooded K_dep subgraph hops | | decision
+//! | 0 | the home subgraph of an elected proposal commits it if every vote it heard is for it | |
+//! announcement, K_dep hops | 2 per hop | committed trajectories, flooded K_dep subgraph hops |
+//!
+//! After the relay every member of subgraph l holds Top-K_c of the pools of all subgraphs within
+//! K_dep hops of l (Top-K of a union equals Top-K of the union of Top-Ks under one total order).
+//! The commit rule of SPEC §1 follows: a proposal commits when every subgraph within K_dep hops
+//! of its home elects it (subgraphs that elect End this round, or ended before, abstain). Two
+//! commits of one round are thus more than K_dep hops apart. An agent's committed context is the
+//! commits announced within K_dep hops of its subgraph, in (round, agent) order.
+//!
+//! A subgraph that elects End stops proposing for the rest of the negotiation but keeps relaying.
+//! A subgraph whose pool is empty abstains that round without ending.
+#ifndef WONDER_NEGOTIATION_AGENT_HPP
+#define WONDER_NEGOTIATION_AGENT_HPP
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <wonder/concepts/policy.hpp>
+#include <wonder/concepts/transport.hpp>
+#include <wonder/concepts/world_model.hpp>
+#include <wonder/config.hpp>
+#include <wonder/core/ordering.hpp>
+#include <wonder/core/params.hpp>
+#include <wonder/core/rng.hpp>
+#include <wonder/negotiation/codec.hpp>
+#include <wonder/negotiation/local_view.hpp>
+#include <wonder/negotiation/outcome.hpp>
+
+namespace wonder {
+
+//! The synchronous slots of a round (see the table above).
+enum class Phase : std::uint8_t {
+    local,
+    relay_cross,
+    relay_intra,
+    vote_cross,
+    vote_intra,
+    announce_cross,
+    announce_intra,
+};
+
+//! The message kind each phase carries.
+[[nodiscard]] constexpr MessageKind message_kind(Phase phase) noexcept {
+    switch (phase) {
+        case Phase::local:
+            return MessageKind::local;
+        case Phase::relay_cross:
+        case Phase::relay_intra:
+            return MessageKind::relay;
+        case Phase::vote_cross:
+        case Phase::vote_intra:
+            return MessageKind::vote;
+        case Phase::announce_cross:
+        case Phase::announce_intra:
+            return MessageKind::announce;
+    }
+    return MessageKind::local;
+}
+
+//! What an agent transmits in one slot; spans stay valid until its next send().
+struct OutgoingMessage {
+    MessageKind kind = MessageKind::local;
+    std::span<const AgentId> to;
+    std::span<const std::byte> bytes;
+    std::size_t bits = 0;
+    std::size_t proposals = 0;      ///< proposal packets inside (local and relay messages)
+    std::size_t proposal_bits = 0;  ///< bits of those packets, headers excluded
+};
+
+template <Environment E, class Model, class Pol>
+    requires WorldModel<Model, E> && Policy<Pol, trajectory_t<E>>
+class NegotiationAgent {
+public:
+    using Trajectory = trajectory_t<E>;
+
+    NegotiationAgent(LocalKnowledge<E> local,
+                     const Model& model,
+                     const Pol& policy,
+                     const NegotiationParams& params,
+                     const PacketCodec<Trajectory>& codec)
+        : local_(std::move(local)),
+          model_(&model),
+          policy_(&policy),
+          params_(params),
+          codec_(&codec) {}
+
+    [[nodiscard]] AgentId id() const noexcept { return local_.agent; }
+    [[nodiscard]] SubgraphId subgraph() const noexcept { return local_.subgraph; }
+    //! Not yet committed.
+    [[nodiscard]] bool active() const noexcept { return !own_commit_.has_value(); }
+    //! Its subgraph has elected End Negotiation.
+    [[nodiscard]] bool ended() const noexcept { return ended_; }
+    //! Will propose in the next round.
+    [[nodiscard]] bool proposing() const noexcept { return active() && !ended_; }
+
+    //! Starts round `round` (1-based).
+    void begin_round(std::uint32_t round) {
+        round_ = round;
+        local_proposals_.clear();
+        stash_.clear();
+        pool_.clear();
+        vote_ = SubgraphVote{};
+        votes_heard_.clear();
+        vote_stash_.clear();
+        round_commits_.clear();
+        commit_stash_.clear();
+        committed_this_round_ = false;
+    }
+
+    //! Writes this slot's transmission, if the agent has one.
+    [[nodiscard]] std::optional<OutgoingMessage> send(Phase phase) {
+        writer_.clear();
+        switch (phase) {
+            case Phase::local:
+                if (!proposing()) {
+                    return std::nullopt;
+                }
+                rank_local_candidates();
+                pool_ = local_proposals_;
+                return proposals_to(local_.subgraph_peers, phase, local_proposals_);
+            case Phase::relay_cross:
+                return proposals_to(local_.other_subgraph_neighbours, phase, pool_);
+            case Phase::relay_intra: {
+                // Forward only what would enter the pool: peers already hold the pool itself.
+                scratch_ = pool_;
+                scratch_.insert(scratch_.end(), stash_.begin(), stash_.end());
+                keep_top_k(scratch_, params_.k_c);
+                forward_.clear();
+                for (const auto& proposal : scratch_) {
+                    if (!contains_key(pool_, proposal.key())) {
+                        forward_.push_back(proposal);
+                    }
+                }
+                return proposals_to(local_.subgraph_peers, phase, forward_);
+            }
+            case Phase::vote_cross:
+                return votes_to(local_.other_subgraph_neighbours, phase, votes_heard_);
+            case Phase::vote_intra:
+                return votes_to(local_.subgraph_peers, phase, new_votes());
+            case Phase::announce_cross:
+                return commits_to(local_.other_subgraph_neighbours, phase, round_commits_);
+            case Phase::announce_intra:
+                return commits_to(local_.subgraph_peers, phase, new_commits());
+        }
+        return std::nullopt;
+    }
+
+    //! Reads what the agent heard in this slot.
+    template <std::ranges::input_range Inbox>
+    void receive(Phase phase, const Inbox& inbox) {
+        switch (phase) {
+            case Phase::local:
+                decode_proposals_into(inbox, phase, pool_);
+                keep_top_k(pool_, params_.k_c);
+                break;
+            case Phase::relay_cross:
+                decode_proposals_into(inbox, phase, stash_);
+                break;
+            case Phase::relay_intra:
+                pool_.insert(pool_.end(), stash_.begin(), stash_.end());
+                stash_.clear();
+                decode_proposals_into(inbox, phase, pool_);
+                keep_top_k(pool_, params_.k_c);
+                break;
+            case Phase::vote_cross:
+                decode_votes_into(inbox, phase, vote_stash_);
+                break;
+            case Phase::vote_intra:
+                votes_heard_.insert(votes_heard_.end(), vote_stash_.begin(), vote_stash_.end());
+                vote_stash_.clear();
+                decode_votes_into(inbox, phase, votes_heard_);
+                sort_unique(votes_heard_);
+                break;
+            case Phase::announce_cross:
+                decode_commits_into(inbox, phase, commit_stash_);
+                break;
+            case Phase::announce_intra:
+                round_commits_.insert(round_commits_.end(), commit_stash_.begin(),
+                                      commit_stash_.end());
+                commit_stash_.clear();
+                decode_commits_into(inbox, phase, round_commits_);
+                sort_unique_commits(round_commits_);
+                break;
+        }
+    }
+
+    //! Records the subgraph pool after local reduction (for observers) before relay changes it.
+    void snapshot_pool() { pool_after_reduction_ = pool_; }
+
+    //! Elects on the subgraph's pool (all members hold the same pool, so all agree).
+    void elect() {
+        votes_heard_.clear();
+        if (ended_) {
+            vote_ = {VoteKind::abstain, {}};
+            return;
+        }
+        if (pool_.empty()) {
+            vote_ = {VoteKind::abstain, {}};
+            return;
+        }
+        const ElectionInfo info{round_, static_cast<std::uint32_t>(params_.rounds),
+                                derive_seed(params_.seed, round_)};
+        const Election election =
+            policy_->elect(std::span<const Proposal<Trajectory>>(pool_),
+                           std::span<const Commit<Trajectory>>(context_), info);
+        if (election.is_end()) {
+            vote_ = {VoteKind::end, {}};
+            ending_ = true;
+            return;
+        }
+        if (election.index() >= pool_.size()) {
+            detail::fail(ErrorCode::model_error, "policy elected position ", election.index(),
+                         " of a pool of ", pool_.size());
+        }
+        elected_ = pool_[election.index()];
+        vote_ = {VoteKind::proposal, elected_.key()};
+        votes_heard_.push_back(elected_.key());
+    }
+
+    //! Applies the commit rule once the votes of K_dep hops have arrived.
+    void decide() {
+        round_commits_.clear();
+        if (vote_.kind != VoteKind::proposal) {
+            return;
+        }
+        const AgentId owner = vote_.key.agent;
+        const bool home =
+            owner == local_.agent ||
+            std::binary_search(local_.subgraph_peers.begin(), local_.subgraph_peers.end(), owner);
+        const bool unanimous = votes_heard_.size() == 1 && votes_heard_.front() == vote_.key;
+        if (!home || !unanimous) {
+            return;
+        }
+        Commit<Trajectory> commit{elected_.agent, elected_.candidate, elected_.trajectory, round_,
+                                  elected_.score};
+        if (owner == local_.agent) {
+            own_commit_ = commit;
+            committed_this_round_ = true;
+        }
+        round_commits_.push_back(std::move(commit));
+    }
+
+    //! Adds the round's announced commits to the context and applies End.
+    void end_round() {
+        sort_unique_commits(round_commits_);
+        context_.insert(context_.end(), round_commits_.begin(), round_commits_.end());
+        if (ending_) {
+            ended_ = true;
+        }
+    }
+
+    //! The agent's entry of the joint plan after the last round.
+    [[nodiscard]] std::pair<std::optional<CandidateIndex>, PlanSource> final_choice() {
+        if (own_commit_) {
+            return {own_commit_->candidate, PlanSource::committed};
+        }
+        switch (params_.fallback) {
+            case Fallback::best_local:
+                if (local_.candidates.empty()) {
+                    return {std::nullopt, PlanSource::base};
+                }
+                score_candidates();
+                top_k_indices(scores_.scores(), 1, order_);
+                return {CandidateIndex{static_cast<CandidateIndex::rep_type>(order_.front())},
+                        PlanSource::best_local};
+            case Fallback::hover:
+                if (!local_.hover) {
+                    detail::fail(ErrorCode::invalid_argument,
+                                 "Fallback::hover needs an environment with hover_candidate(); "
+                                 "agent ",
+                                 local_.agent, " has none");
+                }
+                return {local_.hover, PlanSource::hover};
+            case Fallback::keep_base:
+                return {std::nullopt, PlanSource::base};
+        }
+        return {std::nullopt, PlanSource::base};
+    }
+
+    // ---- inspection, for records and tests --------------------------------------------------
+    [[nodiscard]] std::span<const Proposal<Trajectory>> local_proposals() const {
+        return local_proposals_;
+    }
+    [[nodiscard]] std::span<const Proposal<Trajectory>> reduced_pool() const {
+        return pool_after_reduction_;
+    }
+    [[nodiscard]] std::span<const Proposal<Trajectory>> pool() const { return pool_; }
+    [[nodiscard]] SubgraphVote vote() const { return vote_; }
+    [[nodiscard]] std::span<const Commit<Trajectory>> context() const { return context_; }
+    [[nodiscard]] const std::optional<Commit<Trajectory>>& own_commit() const {
+        return own_commit_;
+    }
+    [[nodiscard]] bool committed_this_round() const noexcept { return committed_this_round_; }
+
+private:
+    void score_candidates() {
+        const std::size_t count = local_.candidates.size();
+        const std::size_t dim = codec_->latent_dim();
+        scores_.reset(count, dim, 0);
+        model_->score(local_.view(), std::span<const Commit<Trajectory>>(context_), scores_);
+        if (scores_.size() != count || scores_.latent_dim() != dim) {
+            detail::fail(ErrorCode::model_error, "world model filled ", scores_.size(),
+                         " scores of latent width ", scores_.latent_dim(), " for agent ",
+                         local_.agent, "; expected ", count, " of width ", dim);
+        }
+        scores_.check(local_.agent);
+    }
+
+    void rank_local_candidates() {
+        local_proposals_.clear();
+        if (local_.candidates.empty()) {
+            return;
+        }
+        score_candidates();
+        top_k_indices(scores_.scores(), params_.k_c, order_);
+        for (const std::size_t k : order_) {
+            Proposal<Trajectory> proposal;
+            proposal.agent = local_.agent;
+            proposal.candidate = CandidateIndex{static_cast<CandidateIndex::rep_type>(k)};
+            proposal.score = scores_.score(k);
+            proposal.trajectory = local_.candidates[k];
+            const auto latent = scores_.latent(k);
+            proposal.latent.assign(latent.begin(), latent.end());
+            local_proposals_.push_back(std::move(proposal));
+        }
+    }
+
+    std::optional<OutgoingMessage> proposals_to(std::span<const AgentId> to,
+                                                Phase phase,
+                                                const std::vector<Proposal<Trajectory>>& items) {
+        if (to.empty() || items.empty()) {
+            return std::nullopt;
+        }
+        codec_->write_header(writer_, message_kind(phase), round_, items.size());
+        std::size_t payload = 0;
+        for (const auto& proposal : items) {
+            payload += codec_->write_proposal(writer_, proposal);
+        }
+        return OutgoingMessage{message_kind(phase), to,           writer_.bytes(),
+                               writer_.bit_count(), items.size(), payload};
+    }
+
+    std::optional<OutgoingMessage> votes_to(std::span<const AgentId> to,
+                                            Phase phase,
+                                            const std::vector<ProposalKey>& items) {
+        if (to.empty() || items.empty()) {
+            return std::nullopt;
+        }
+        codec_->write_header(writer_, message_kind(phase), round_, items.size());
+        for (const ProposalKey key : items) {
+            codec_->write_vote(writer_, key);
+        }
+        return OutgoingMessage{message_kind(phase), to, writer_.bytes(), writer_.bit_count(), 0, 0};
+    }
+
+    std::optional<OutgoingMessage> commits_to(std::span<const AgentId> to,
+                                              Phase phase,
+                                              const std::vector<Commit<Trajectory>>& items) {
+        if (to.empty() || items.empty()) {
+            return std::nullopt;
+        }
+        codec_->write_header(writer_, message_kind(phase), round_, items.size());
+        for (const auto& commit : items) {
+            codec_->write_announcement(writer_, commit);
+        }
+        return OutgoingMessage{message_kind(phase), to, writer_.bytes(), writer_.bit_count(), 0, 0};
+    }
+
+    MessageHeader open(BitReader& reader, Phase phase) const {
+        const MessageHeader header = codec_->read_header(reader);
+        if (header.kind != message_kind(phase) || header.round != round_) {
+            detail::fail(ErrorCode::protocol_error, "agent ", local_.agent, " expected a ",
+                         to_string(message_kind(phase)), " message of round ", round_, ", got ",
+                         to_string(header.kind), " of round ", header.round);
+        }
+        return header;
+    }
+
+    template <class Inbox>
+    void decode_proposals_into(const Inbox& inbox,
+                               Phase phase,
+                               std::vector<Proposal<Trajectory>>& out) {
+        for (const ReceivedMessage& message : inbox) {
+            BitReader reader(message.bytes, message.bits);
+            const MessageHeader header = open(reader, phase);
+            for (std::size_t i = 0; i < header.count; ++i) {
+                Proposal<Trajectory> proposal;
+                codec_->read_proposal(reader, proposal);
+                if (std::isnan(proposal.score)) {
+                    detail::fail(ErrorCode::protocol_error, "agent ", local_.agent,
+                                 " received a NaN score from agent ", message.from);
+                }
+                out.push_back(std::move(proposal));
+            }
+        }
+    }
+
+    template <class Inbox>
+    void decode_votes_into(const Inbox& inbox, Phase phase, std::vector<ProposalKey>& out) {
+        for (const ReceivedMessage& message : inbox) {
+            BitReader reader(message.bytes, message.bits);
+            const MessageHeader header = open(reader, phase);
+            for (std::size_t i = 0; i < header.count; ++i) {
+                out.push_back(codec_->read_vote(reader));
+            }
+        }
+    }
+
+    template <class Inbox>
+    void decode_commits_into(const Inbox& inbox,
+                             Phase phase,
+                             std::vector<Commit<Trajectory>>& out) {
+        for (const ReceivedMessage& message : inbox) {
+            BitReader reader(message.bytes, message.bits);
+            const MessageHeader header = open(reader, phase);
+            for (std::size_t i = 0; i < header.count; ++i) {
+                Commit<Trajectory> commit;
+                codec_->read_announcement(reader, commit);
+                commit.round = round_;
+                out.push_back(std::move(commit));
+            }
+        }
+    }
+
+    static bool contains_key(const std::vector<Proposal<Trajectory>>& items, ProposalKey key) {
+        return std::any_of(items.begin(), items.end(),
+                           [key](const auto& proposal) { return proposal.key() == key; });
+    }
+
+    static void sort_unique(std::vector<ProposalKey>& keys) {
+        std::sort(keys.begin(), keys.end());
+        keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    }
+
+    static void sort_unique_commits(std::vector<Commit<Trajectory>>& commits) {
+        std::sort(commits.begin(), commits.end(),
+                  [](const auto& a, const auto& b) { return a.key() < b.key(); });
+        commits.erase(std::unique(commits.begin(), commits.end(),
+                                  [](const auto& a, const auto& b) { return a.key() == b.key(); }),
+                      commits.end());
+    }
+
+    //! Votes heard across the border this hop that the subgraph has not heard yet.
+    std::vector<ProposalKey>& new_votes() {
+        vote_forward_.clear();
+        sort_unique(vote_stash_);
+        for (const ProposalKey key : vote_stash_) {
+            if (!std::binary_search(votes_heard_.begin(), votes_heard_.end(), key)) {
+                vote_forward_.push_back(key);
+            }
+        }
+        return vote_forward_;
+    }
+
+    //! Commits heard across the border this hop that the subgraph has not heard yet.
+    std::vector<Commit<Trajectory>>& new_commits() {
+        commit_forward_.clear();
+        sort_unique_commits(commit_stash_);
+        for (const auto& commit : commit_stash_) {
+            const bool known =
+                std::any_of(round_commits_.begin(), round_commits_.end(),
+                            [&commit](const auto& c) { return c.key() == commit.key(); });
+            if (!known) {
+                commit_forward_.push_back(commit);
+            }
+        }
+        return commit_forward_;
+    }
+
+    LocalKnowledge<E> local_;
+    const Model* model_;
+    const Pol* policy_;
+    NegotiationParams params_;
+    const PacketCodec<Trajectory>* codec_;
+
+    std::uint32_t round_ = 0;
+    bool ended_ = false;
+    bool ending_ = false;
+    bool committed_this_round_ = false;
+    std::optional<Commit<Trajectory>> own_commit_;
+    std::vector<Commit<Trajectory>> context_;
+
+    // Per-round state; buffers keep their capacity from round to round.
+    std::vector<Proposal<Trajectory>> local_proposals_;
+    std::vector<Proposal<Trajectory>> pool_;
+    std::vector<Proposal<Trajectory>> pool_after_reduction_;
+    std::vector<Proposal<Trajectory>> stash_;
+    std::vector<Proposal<Trajectory>> scratch_;
+    std::vector<Proposal<Trajectory>> forward_;
+    Proposal<Trajectory> elected_;
+    SubgraphVote vote_;
+    std::vector<ProposalKey> votes_heard_;
+    std::vector<ProposalKey> vote_stash_;
+    std::vector<ProposalKey> vote_forward_;
+    std::vector<Commit<Trajectory>> round_commits_;
+    std::vector<Commit<Trajectory>> commit_stash_;
+    std::vector<Commit<Trajectory>> commit_forward_;
+
+    CandidateScores scores_;
+    std::vector<std::size_t> order_;
+    BitWriter writer_;
+};
+
+}  // namespace wonder
+
+#endif  // WONDER_NEGOTIATION_AGENT_HPP
