@@ -29,8 +29,8 @@ namespace wonder::detail {
 #define WONDER_ASSERT(condition, message) ((void)0)
 #else
 //! Checks an internal invariant; never used for user input (that throws wonder::Error).
-#define WONDER_ASSERT(condition, message)                                                \
-    ((condition) ? (void)0                                                               \
+#define WONDER_ASSERT(condition, message) \
+    ((condition) ? (void)0                \
                  : ::wonder::detail::assertion_failed(#condition, message, __FILE__, __LINE__))
 #endif
 

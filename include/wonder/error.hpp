@@ -42,8 +42,7 @@ enum class ErrorCode {
 //! Thrown for bad input at the library's edges. The message names the offending value.
 class Error : public std::runtime_error {
 public:
-    Error(ErrorCode code, const std::string& message)
-        : std::runtime_error(message), code_(code) {}
+    Error(ErrorCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
 
     //! What kind of problem this is.
     [[nodiscard]] ErrorCode code() const noexcept { return code_; }

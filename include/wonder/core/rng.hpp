@@ -57,8 +57,8 @@ public:
 
     //! Uniform integer in [0, bound), bound > 0 (Lemire's multiply-shift; bias below 2^-64·bound).
     constexpr std::uint64_t below(std::uint64_t bound) noexcept {
-        return static_cast<std::uint64_t>((static_cast<unsigned __int128>((*this)()) * bound) >>
-                                          64U);
+        __extension__ using Wide = unsigned __int128;  // GCC/Clang; -Wpedantic knows it is ours
+        return static_cast<std::uint64_t>((static_cast<Wide>((*this)()) * bound) >> 64U);
     }
 
 private:

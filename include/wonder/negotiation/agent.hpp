@@ -65,8 +65,9 @@ enum class Phase : std::uint8_t {
         case Phase::local:
             return MessageKind::local;
         case Phase::relay_cross:
-        case Phase::relay_intra:
             return MessageKind::relay;
+        case Phase::relay_intra:
+            return MessageKind::forward;
         case Phase::vote_cross:
         case Phase::vote_intra:
             return MessageKind::vote;
@@ -83,7 +84,7 @@ struct OutgoingMessage {
     std::span<const AgentId> to;
     std::span<const std::byte> bytes;
     std::size_t bits = 0;
-    std::size_t proposals = 0;      ///< proposal packets inside (local and relay messages)
+    std::size_t proposals = 0;      ///< proposal packets inside (local, relay, forward)
     std::size_t proposal_bits = 0;  ///< bits of those packets, headers excluded
 };
 

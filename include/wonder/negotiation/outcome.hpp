@@ -57,11 +57,12 @@ struct SubgraphVote {
 //! Kinds of message the protocol sends, for the traffic counters.
 enum class MessageKind : std::uint8_t {
     local = 0,     ///< an agent's local Top-K to its subgraph
-    relay = 1,     ///< a subgraph pool crossing to another subgraph or forwarded inside one
-    vote = 2,      ///< election results on their way to the proposals' home subgraphs
-    announce = 3,  ///< committed trajectories on their way to the agents that re-score
+    relay = 1,     ///< a subgraph pool crossing a subgraph border (one relay hop)
+    forward = 2,   ///< relayed proposals re-broadcast inside the receiving subgraph
+    vote = 3,      ///< election results on their way to the proposals' home subgraphs
+    announce = 4,  ///< committed trajectories on their way to the agents that re-score
 };
-inline constexpr std::size_t message_kind_count = 4;
+inline constexpr std::size_t message_kind_count = 5;
 
 [[nodiscard]] constexpr const char* to_string(MessageKind kind) noexcept {
     switch (kind) {
@@ -69,6 +70,8 @@ inline constexpr std::size_t message_kind_count = 4;
             return "local";
         case MessageKind::relay:
             return "relay";
+        case MessageKind::forward:
+            return "forward";
         case MessageKind::vote:
             return "vote";
         case MessageKind::announce:
@@ -79,7 +82,9 @@ inline constexpr std::size_t message_kind_count = 4;
 
 //! What crossed the air, per message kind. A transmission is one multicast; a delivery is one
 //! recipient hearing it. Proposal counts and bits are the `eq:proposal_packet` payload only;
-//! `bits_sent` adds message headers, so it is the exact on-air total.
+//! `bits_sent` adds message headers, so it is the exact on-air total. The paper's accounting
+//! (`app:comm`) counts local and relay proposals; forwards are the re-broadcast inside a
+//! subgraph that a one-hop radio needs and the paper's idealised count leaves out.
 struct Traffic {
     std::array<std::size_t, message_kind_count> transmissions{};
     std::array<std::size_t, message_kind_count> deliveries{};
