@@ -281,6 +281,20 @@ inline bool in_triangle(const std::array<Vec3, 3>& c, Vec3 n, Vec3 p) noexcept {
     return a0 >= tol * area && a1 >= tol * area && a2 >= tol * area;
 }
 
+//! One reflection candidate: the band slot of its receiver and its gain if both legs clear.
+struct ReflectionCandidate {
+    std::size_t slot;
+    double gain;
+};
+
+//! Reusable buffers of the reflection pass.
+struct ReflectionScratch {
+    std::vector<ReflectionCandidate> candidates;
+    std::vector<Segment> legs;
+    std::vector<Segment> second;
+    std::vector<std::uint8_t> blocked;
+};
+
 }  // namespace detail
 
 //! Builds gain maps by ray tracing over one scene (`eq:ground_service_metrics`, G^{A2G}).
@@ -336,7 +350,7 @@ public:
         const Vec3 ground_image{tx.x, tx.y, 2.0 * gz - tx.z};
         const std::size_t bands = (grid.ny + 3) / 4;
         pool_->parallel_for(bands, [&](std::size_t band) {
-            std::vector<double> acc;  // this band's gains in double, summed in a fixed order
+            thread_local std::vector<double> acc;  // this band's gains, summed in a fixed order
             const std::size_t y0 = band * 4;
             const std::size_t y1 = std::min(grid.ny, y0 + 4);
             acc.assign((y1 - y0) * grid.nx, 0.0);
@@ -439,18 +453,18 @@ private:
         const ServiceGrid& grid = scene_->grid;
         const double rx_z = cells_->receiver_z();
         const double f = params_.frequency_hz;
-        struct Candidate {
-            std::size_t slot;
-            double gain;
-        };
-        std::vector<Candidate> candidates;
-        std::vector<Segment> legs;
-        std::vector<std::uint8_t> blocked;
-        std::vector<RTCRay> scratch;
+        // Per-thread buffers, reused across bands and maps: reallocating them per band cost
+        // more than the rays.
+        thread_local detail::ReflectionScratch scratch;
+        auto& candidates = scratch.candidates;
+        auto& legs = scratch.legs;
+        auto& second = scratch.second;
+        auto& blocked = scratch.blocked;
         for (std::size_t iy = y0; iy < y1; ++iy) {
             const double y = grid.origin_y + (static_cast<double>(iy) + 0.5) * grid.cell;
             candidates.clear();
             legs.clear();
+            second.clear();
             for (const auto& face : faces) {
                 if (y < face.lit_min_y || y > face.lit_max_y) {
                     continue;
@@ -489,16 +503,29 @@ private:
                     }
                     candidates.push_back({slot(ix, iy), face.gamma2 * free_space_gain(norm(d), f)});
                     legs.push_back({tx, p});
-                    legs.push_back({p, rx});
+                    second.push_back({p, rx});
                 }
             }
             if (candidates.empty()) {
                 continue;
             }
+            // Two passes: most candidates fail on the first leg (the UAV cannot see that part
+            // of the face), so the second leg is traced only for the survivors.
             blocked.resize(legs.size());
-            tracer_->occluded_stream(legs, blocked, scratch);
+            tracer_->occluded_many(legs, blocked);
+            std::size_t kept = 0;
             for (std::size_t c = 0; c < candidates.size(); ++c) {
-                if (blocked[2 * c] == 0 && blocked[2 * c + 1] == 0) {
+                if (blocked[c] == 0) {
+                    candidates[kept] = candidates[c];
+                    legs[kept] = second[c];
+                    ++kept;
+                }
+            }
+            candidates.resize(kept);
+            legs.resize(kept);
+            tracer_->occluded_many(legs, blocked);
+            for (std::size_t c = 0; c < kept; ++c) {
+                if (blocked[c] == 0) {
                     acc[candidates[c].slot] += candidates[c].gain;
                 }
             }
@@ -705,6 +732,25 @@ public:
                 }
             } else {
                 serving[c] = std::max(serving_[c], p);
+            }
+        }
+    }
+
+    //! Full recomputation into (serving, total) from any set of maps, without a RadioField:
+    //! the evaluator's path for plans that move several UAVs.
+    static void compose(std::span<const GainMap* const> maps,
+                        double eirp_mw,
+                        std::vector<double>& serving,
+                        std::vector<double>& total) {
+        const std::size_t cells = maps.empty() ? serving.size() : maps.front()->gain.size();
+        serving.assign(cells, 0.0);
+        total.assign(cells, 0.0);
+        for (const GainMap* m : maps) {
+            WONDER_ASSERT(m->gain.size() == cells, "gain maps over the same cells");
+            for (std::size_t c = 0; c < cells; ++c) {
+                const double p = eirp_mw * static_cast<double>(m->gain[c]);
+                total[c] += p;
+                serving[c] = std::max(serving[c], p);
             }
         }
     }

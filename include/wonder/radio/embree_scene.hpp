@@ -360,8 +360,23 @@ public:
         }
     }
 
-    //! Occlusion of any number of segments as one ray stream (rtcOccluded1M): blocked[k] = 1
-    //! when segment k is occluded. Used for reflection legs, which are not grid-coherent.
+    //! Occlusion of any number of segments: blocked[k] = 1 when segment k is occluded. The
+    //! segments are traced 16 at a time as coherent packets (rtcOccluded16), which suits
+    //! callers that list neighbouring receivers consecutively (the reflection legs of one
+    //! face along a grid row). Measured on this machine, Embree's rtcOccluded1M stream was
+    //! twice as slow as single rays for such lists, and packets beat single rays.
+    void occluded_many(std::span<const Segment> segments, std::span<std::uint8_t> blocked) const {
+        WONDER_ASSERT(blocked.size() >= segments.size(), "one flag per segment");
+        static constexpr std::array<std::uint8_t, 16> all_on{1, 1, 1, 1, 1, 1, 1, 1,
+                                                             1, 1, 1, 1, 1, 1, 1, 1};
+        for (std::size_t k = 0; k < segments.size(); k += 16) {
+            const std::size_t n = std::min<std::size_t>(16, segments.size() - k);
+            occluded16(segments.subspan(k, n), all_on, blocked.subspan(k, n));
+        }
+    }
+
+    //! Occlusion of any number of segments through Embree's ray-stream API (rtcOccluded1M);
+    //! kept as the baseline the benchmark compares occluded_many against.
     void occluded_stream(std::span<const Segment> segments,
                          std::span<std::uint8_t> blocked,
                          std::vector<RTCRay>& scratch) const {
