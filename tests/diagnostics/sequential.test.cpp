@@ -9,7 +9,12 @@
 
 #include <doctest/doctest.h>
 
+#include <wonder/diagnostics/composition_gap.hpp>
 #include <wonder/diagnostics/sequential.hpp>
+#include <wonder/negotiation/negotiate.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+#include <wonder/reference/oracle_model.hpp>
+#include <wonder/reference/toy_environment.hpp>
 
 #include "diagnostics/table_instance.hpp"
 
@@ -285,4 +290,77 @@ TEST_CASE("mean and 95 % confidence interval of D_r") {
           doctest::Approx(12.706205 * std::sqrt(2.0) / std::sqrt(2.0)));
     CHECK(aggregator.intervals().size() == 3);
     CHECK_THROWS_AS((void)aggregator.interval(7), wonder::Error);
+}
+
+TEST_CASE("on one view, WONDER with the oracle and greedy election follows the ideal sequence") {
+    // With a complete A2A graph there is one subgraph and one view, so each round commits the
+    // best proposal of the whole swarm: the ideal sequential rule, as long as its gain is
+    // positive (greedy ends otherwise) and float rounding of the scores creates no tie.
+    using wonder::reference::ToyEnvironment;
+    using wonder::reference::ToyInstance;
+    std::size_t compared = 0;
+    std::size_t positive_swarm_gaps = 0;
+    for (std::uint64_t seed = 0; seed < 60; ++seed) {
+        CAPTURE(seed);
+        const ToyEnvironment env(
+            ToyInstance::random(seed, 3 + seed % 5, wonder::reference::ToyTopology::complete, 4));
+        const JointPlan base(env.agent_count());
+        wd::SequentialOptions options;
+        options.rounds = 3;
+        const wd::SequentialTrace trace = wd::sequential_plan(env, env, base, options);
+        const wonder::reference::OracleModel model(env);
+        wonder::NegotiationParams params;
+        params.k_c = 3;
+        params.k_dep = 2;
+        params.rounds = 3;
+        params.fallback = wonder::Fallback::keep_base;
+        const auto result =
+            wonder::negotiate(env, model, wonder::reference::GreedyPolicy{}, params);
+        positive_swarm_gaps += trace.rounds.front().gap > 0.0 ? 1 : 0;
+        // The protocol's commits, in round order, against the ideal commits with positive gain.
+        std::size_t r = 0;
+        for (; r < trace.commits.size() && trace.commits[r].gain > 0.0; ++r) {
+            // A float tie with the runner-up would let the agent id decide: stop comparing.
+            const wd::CounterfactualChoice ideal = trace.commits[r];
+            bool tie = false;
+            JointPlan context = base;
+            for (std::size_t t = 0; t < r; ++t) {
+                context.assign(trace.commits[t].agent, trace.commits[t].candidate);
+            }
+            const auto set = wd::counterfactual_best(env, env, context, [&] {
+                std::vector<AgentId> rest;
+                for (std::size_t i = 0; i < env.agent_count(); ++i) {
+                    bool done = false;
+                    for (std::size_t t = 0; t < r; ++t) {
+                        done = done || trace.commits[t].agent.index() == i;
+                    }
+                    if (!done) {
+                        rest.push_back(wonder::agent_at(i));
+                    }
+                }
+                return rest;
+            }());
+            for (std::size_t i = 0; i < set.gains.size(); ++i) {
+                for (std::size_t k = 0; k < set.gains[i].size(); ++k) {
+                    const bool same = i == ideal.agent.index() && k == ideal.candidate.index();
+                    tie = tie || (!same && static_cast<float>(set.gains[i][k]) ==
+                                               static_cast<float>(ideal.gain));
+                }
+            }
+            if (tie) {
+                break;
+            }
+            REQUIRE(r < result.commits.size());
+            CHECK(result.commits[r].agent == ideal.agent);
+            CHECK(result.commits[r].candidate == ideal.candidate);
+            ++compared;
+        }
+        if (r == trace.commits.size() || trace.commits[r].gain <= 0.0) {
+            // The ideal sequence stopped improving, so greedy committed exactly those rounds.
+            CHECK(result.commits.size() == r);
+        }
+    }
+    CHECK(compared > 30);
+    // The toy's coverage redundancy makes the parallel plan overestimate most of the time.
+    CHECK(positive_swarm_gaps > 0);
 }
