@@ -18,6 +18,7 @@
 #include <wonder/core/params.hpp>
 #include <wonder/core/plan.hpp>
 #include <wonder/core/proposal.hpp>
+#include <wonder/core/proposal_buffer.hpp>
 #include <wonder/core/rng.hpp>
 #include <wonder/core/trajectory_codec.hpp>
 #include <wonder/error.hpp>
@@ -32,6 +33,7 @@
 #include <wonder/reference/centralised.hpp>
 #include <wonder/reference/greedy_policy.hpp>
 #include <wonder/reference/oracle_model.hpp>
+#include <wonder/reference/synthetic_environment.hpp>
 #include <wonder/reference/toy_environment.hpp>
 #include <wonder/version.hpp>
 

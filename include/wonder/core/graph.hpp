@@ -38,6 +38,14 @@ public:
         return graph;
     }
 
+    //! Empties the graph to `vertex_count` isolated vertices, keeping storage for reuse.
+    void reset(std::size_t vertex_count) {
+        adjacency_.resize(vertex_count);
+        for (auto& list : adjacency_) {
+            list.clear();
+        }
+    }
+
     //! Adds an undirected edge (a self-loop is ignored). Call finalise() after the last one.
     void add_edge(std::size_t a, std::size_t b) {
         if (a >= adjacency_.size() || b >= adjacency_.size()) {

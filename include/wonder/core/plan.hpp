@@ -26,6 +26,9 @@ public:
 
     [[nodiscard]] std::size_t agent_count() const noexcept { return choice_.size(); }
 
+    //! Every one of `agent_count` agents back to the base plan, keeping storage.
+    void reset_all(std::size_t agent_count) { choice_.assign(agent_count, none); }
+
     [[nodiscard]] bool has_choice(AgentId agent) const noexcept {
         return choice_[agent.index()] != none;
     }

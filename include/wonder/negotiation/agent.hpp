@@ -41,6 +41,7 @@
 #include <wonder/config.hpp>
 #include <wonder/core/ordering.hpp>
 #include <wonder/core/params.hpp>
+#include <wonder/core/proposal_buffer.hpp>
 #include <wonder/core/rng.hpp>
 #include <wonder/negotiation/codec.hpp>
 #include <wonder/negotiation/local_view.hpp>
@@ -94,16 +95,30 @@ class NegotiationAgent {
 public:
     using Trajectory = trajectory_t<E>;
 
-    NegotiationAgent(LocalKnowledge<E> local,
-                     const Model& model,
-                     const Pol& policy,
-                     const NegotiationParams& params,
-                     const PacketCodec<Trajectory>& codec)
-        : local_(std::move(local)),
-          model_(&model),
-          policy_(&policy),
-          params_(params),
-          codec_(&codec) {}
+    NegotiationAgent() = default;
+
+    //! Readies the agent for a new negotiation: refreshes its local knowledge from `env` and
+    //! forgets the previous negotiation. Buffers keep their storage, so a warm agent allocates
+    //! nothing per negotiation unless the swarm grew.
+    void prepare(const E& env,
+                 AgentId agent,
+                 const Partition& partition,
+                 const Model& model,
+                 const Pol& policy,
+                 const NegotiationParams& params,
+                 const PacketCodec<Trajectory>& codec) {
+        refresh_local_knowledge(local_, env, agent, partition);
+        model_ = &model;
+        policy_ = &policy;
+        params_ = params;
+        codec_ = &codec;
+        round_ = 0;
+        ended_ = false;
+        ending_ = false;
+        committed_this_round_ = false;
+        own_commit_.reset();
+        context_.clear();
+    }
 
     [[nodiscard]] AgentId id() const noexcept { return local_.agent; }
     [[nodiscard]] SubgraphId subgraph() const noexcept { return local_.subgraph; }
@@ -137,18 +152,18 @@ public:
                     return std::nullopt;
                 }
                 rank_local_candidates();
-                pool_ = local_proposals_;
+                pool_.assign(local_proposals_);
                 return proposals_to(local_.subgraph_peers, phase, local_proposals_);
             case Phase::relay_cross:
                 return proposals_to(local_.other_subgraph_neighbours, phase, pool_);
             case Phase::relay_intra: {
                 // Forward only what would enter the pool: peers already hold the pool itself.
-                scratch_ = pool_;
-                scratch_.insert(scratch_.end(), stash_.begin(), stash_.end());
-                keep_top_k(scratch_, params_.k_c);
+                scratch_.assign(pool_);
+                scratch_.append_all(stash_);
+                scratch_.keep_top_k(params_.k_c);
                 forward_.clear();
                 for (const auto& proposal : scratch_) {
-                    if (!contains_key(pool_, proposal.key())) {
+                    if (!pool_.contains(proposal.key())) {
                         forward_.push_back(proposal);
                     }
                 }
@@ -172,16 +187,16 @@ public:
         switch (phase) {
             case Phase::local:
                 decode_proposals_into(inbox, phase, pool_);
-                keep_top_k(pool_, params_.k_c);
+                pool_.keep_top_k(params_.k_c);
                 break;
             case Phase::relay_cross:
                 decode_proposals_into(inbox, phase, stash_);
                 break;
             case Phase::relay_intra:
-                pool_.insert(pool_.end(), stash_.begin(), stash_.end());
+                pool_.append_all(stash_);
                 stash_.clear();
                 decode_proposals_into(inbox, phase, pool_);
-                keep_top_k(pool_, params_.k_c);
+                pool_.keep_top_k(params_.k_c);
                 break;
             case Phase::vote_cross:
                 decode_votes_into(inbox, phase, vote_stash_);
@@ -206,7 +221,7 @@ public:
     }
 
     //! Records the subgraph pool after local reduction (for observers) before relay changes it.
-    void snapshot_pool() { pool_after_reduction_ = pool_; }
+    void snapshot_pool() { pool_after_reduction_.assign(pool_); }
 
     //! Elects on the subgraph's pool (all members hold the same pool, so all agree).
     void elect() {
@@ -222,8 +237,7 @@ public:
         const ElectionInfo info{round_, static_cast<std::uint32_t>(params_.rounds),
                                 derive_seed(params_.seed, round_)};
         const Election election =
-            policy_->elect(std::span<const Proposal<Trajectory>>(pool_),
-                           std::span<const Commit<Trajectory>>(context_), info);
+            policy_->elect(pool_.view(), std::span<const Commit<Trajectory>>(context_), info);
         if (election.is_end()) {
             vote_ = {VoteKind::end, {}};
             ending_ = true;
@@ -300,12 +314,12 @@ public:
 
     // ---- inspection, for records and tests --------------------------------------------------
     [[nodiscard]] std::span<const Proposal<Trajectory>> local_proposals() const {
-        return local_proposals_;
+        return local_proposals_.view();
     }
     [[nodiscard]] std::span<const Proposal<Trajectory>> reduced_pool() const {
-        return pool_after_reduction_;
+        return pool_after_reduction_.view();
     }
-    [[nodiscard]] std::span<const Proposal<Trajectory>> pool() const { return pool_; }
+    [[nodiscard]] std::span<const Proposal<Trajectory>> pool() const { return pool_.view(); }
     [[nodiscard]] SubgraphVote vote() const { return vote_; }
     [[nodiscard]] std::span<const Commit<Trajectory>> context() const { return context_; }
     [[nodiscard]] const std::optional<Commit<Trajectory>>& own_commit() const {
@@ -335,20 +349,19 @@ private:
         score_candidates();
         top_k_indices(scores_.scores(), params_.k_c, order_);
         for (const std::size_t k : order_) {
-            Proposal<Trajectory> proposal;
+            Proposal<Trajectory>& proposal = local_proposals_.append();
             proposal.agent = local_.agent;
             proposal.candidate = CandidateIndex{static_cast<CandidateIndex::rep_type>(k)};
             proposal.score = scores_.score(k);
             proposal.trajectory = local_.candidates[k];
             const auto latent = scores_.latent(k);
             proposal.latent.assign(latent.begin(), latent.end());
-            local_proposals_.push_back(std::move(proposal));
         }
     }
 
     std::optional<OutgoingMessage> proposals_to(std::span<const AgentId> to,
                                                 Phase phase,
-                                                const std::vector<Proposal<Trajectory>>& items) {
+                                                const ProposalBuffer<Trajectory>& items) {
         if (to.empty() || items.empty()) {
             return std::nullopt;
         }
@@ -398,20 +411,17 @@ private:
     }
 
     template <class Inbox>
-    void decode_proposals_into(const Inbox& inbox,
-                               Phase phase,
-                               std::vector<Proposal<Trajectory>>& out) {
+    void decode_proposals_into(const Inbox& inbox, Phase phase, ProposalBuffer<Trajectory>& out) {
         for (const ReceivedMessage& message : inbox) {
             BitReader reader(message.bytes, message.bits);
             const MessageHeader header = open(reader, phase);
             for (std::size_t i = 0; i < header.count; ++i) {
-                Proposal<Trajectory> proposal;
+                Proposal<Trajectory>& proposal = out.append();
                 codec_->read_proposal(reader, proposal);
                 if (std::isnan(proposal.score)) {
                     detail::fail(ErrorCode::protocol_error, "agent ", local_.agent,
                                  " received a NaN score from agent ", message.from);
                 }
-                out.push_back(std::move(proposal));
             }
         }
     }
@@ -441,11 +451,6 @@ private:
                 out.push_back(std::move(commit));
             }
         }
-    }
-
-    static bool contains_key(const std::vector<Proposal<Trajectory>>& items, ProposalKey key) {
-        return std::any_of(items.begin(), items.end(),
-                           [key](const auto& proposal) { return proposal.key() == key; });
     }
 
     static void sort_unique(std::vector<ProposalKey>& keys) {
@@ -489,10 +494,10 @@ private:
     }
 
     LocalKnowledge<E> local_;
-    const Model* model_;
-    const Pol* policy_;
+    const Model* model_ = nullptr;
+    const Pol* policy_ = nullptr;
     NegotiationParams params_;
-    const PacketCodec<Trajectory>* codec_;
+    const PacketCodec<Trajectory>* codec_ = nullptr;
 
     std::uint32_t round_ = 0;
     bool ended_ = false;
@@ -502,12 +507,12 @@ private:
     std::vector<Commit<Trajectory>> context_;
 
     // Per-round state; buffers keep their capacity from round to round.
-    std::vector<Proposal<Trajectory>> local_proposals_;
-    std::vector<Proposal<Trajectory>> pool_;
-    std::vector<Proposal<Trajectory>> pool_after_reduction_;
-    std::vector<Proposal<Trajectory>> stash_;
-    std::vector<Proposal<Trajectory>> scratch_;
-    std::vector<Proposal<Trajectory>> forward_;
+    ProposalBuffer<Trajectory> local_proposals_;
+    ProposalBuffer<Trajectory> pool_;
+    ProposalBuffer<Trajectory> pool_after_reduction_;
+    ProposalBuffer<Trajectory> stash_;
+    ProposalBuffer<Trajectory> scratch_;
+    ProposalBuffer<Trajectory> forward_;
     Proposal<Trajectory> elected_;
     SubgraphVote vote_;
     std::vector<ProposalKey> votes_heard_;

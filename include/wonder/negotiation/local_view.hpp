@@ -4,6 +4,7 @@
 #ifndef WONDER_NEGOTIATION_LOCAL_VIEW_HPP
 #define WONDER_NEGOTIATION_LOCAL_VIEW_HPP
 
+#include <algorithm>
 #include <optional>
 #include <ranges>
 #include <vector>
@@ -32,12 +33,13 @@ struct LocalKnowledge {
     }
 };
 
-//! Gathers agent i's local knowledge from the environment and the partition.
+//! Refreshes `local` with agent i's knowledge from the environment and the partition,
+//! reusing its storage.
 template <Environment E>
-[[nodiscard]] LocalKnowledge<E> local_knowledge(const E& env,
-                                                AgentId agent,
-                                                const Partition& partition) {
-    LocalKnowledge<E> local;
+void refresh_local_knowledge(LocalKnowledge<E>& local,
+                             const E& env,
+                             AgentId agent,
+                             const Partition& partition) {
     local.agent = agent;
     local.subgraph = partition.subgraph_of(agent);
     const auto& candidates = env.candidates(agent);
@@ -45,6 +47,8 @@ template <Environment E>
     const auto& neighbours = env.neighbours(agent);
     local.neighbours.assign(std::ranges::begin(neighbours), std::ranges::end(neighbours));
     std::ranges::sort(local.neighbours);
+    local.subgraph_peers.clear();
+    local.other_subgraph_neighbours.clear();
     for (const AgentId j : local.neighbours) {
         if (partition.subgraph_of(j) == local.subgraph) {
             local.subgraph_peers.push_back(j);
@@ -55,6 +59,7 @@ template <Environment E>
     if constexpr (ObservingEnvironment<E>) {
         local.observation = env.observe(agent);
     }
+    local.hover.reset();
     if constexpr (HoverEnvironment<E>) {
         local.hover = env.hover_candidate(agent);
         if (local.hover && local.hover->index() >= local.candidates.size()) {
@@ -62,6 +67,15 @@ template <Environment E>
                          *local.hover, " but has only ", local.candidates.size(), " candidates");
         }
     }
+}
+
+//! Agent i's local knowledge, freshly allocated.
+template <Environment E>
+[[nodiscard]] LocalKnowledge<E> local_knowledge(const E& env,
+                                                AgentId agent,
+                                                const Partition& partition) {
+    LocalKnowledge<E> local;
+    refresh_local_knowledge(local, env, agent, partition);
     return local;
 }
 

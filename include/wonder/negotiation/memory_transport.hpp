@@ -22,7 +22,23 @@ namespace wonder {
 
 class InMemoryTransport {
 public:
-    explicit InMemoryTransport(const Graph& a2a) : graph_(&a2a), inboxes_(a2a.vertex_count()) {}
+    InMemoryTransport() = default;
+    explicit InMemoryTransport(const Graph& a2a) { reset(a2a); }
+
+    //! Serves a new graph (or the same graph after it changed): empties every inbox and stops
+    //! shuffling, keeping storage.
+    void reset(const Graph& a2a) {
+        graph_ = &a2a;
+        inboxes_.resize(a2a.vertex_count());
+        for (auto& inbox : inboxes_) {
+            inbox.clear();
+        }
+        pending_.clear();
+        pending_bytes_.clear();
+        current_bytes_.clear();
+        shuffle_ = false;
+        slot_ = 0;
+    }
 
     //! Shuffle every inbox at each deliver() with draws keyed by (seed, slot, agent).
     void shuffle_arrivals(std::uint64_t seed) {
@@ -35,7 +51,7 @@ public:
               std::span<const AgentId> to,
               std::span<const std::byte> bytes,
               std::size_t bits) {
-        if (from.index() >= graph_->vertex_count()) {
+        if (graph_ == nullptr || from.index() >= graph_->vertex_count()) {
             detail::fail(ErrorCode::protocol_error, "transmission from unknown agent ", from);
         }
         for (const AgentId recipient : to) {
@@ -92,7 +108,7 @@ private:
         std::size_t bits;
     };
 
-    const Graph* graph_;
+    const Graph* graph_ = nullptr;
     std::vector<std::vector<ReceivedMessage>> inboxes_;
     std::vector<Pending> pending_;
     std::vector<std::byte> pending_bytes_;

@@ -1,5 +1,6 @@
 //! @file negotiate.hpp
-//! @brief One call to run a WONDER negotiation as a protocol between agents.
+//! @brief Running a WONDER negotiation as a protocol between agents: one call, or a reusable
+//! Negotiator for one negotiation per synchronisation step.
 //!
 //! @code
 //! wonder::reference::ToyEnvironment env(instance);          // your Environment
@@ -15,7 +16,6 @@
 #include <optional>
 #include <type_traits>
 #include <utility>
-#include <vector>
 
 #include <wonder/concepts/observer.hpp>
 #include <wonder/negotiation/agent.hpp>
@@ -34,23 +34,54 @@ struct NegotiationOptions {
     std::uint64_t shuffle_seed = 0;
 };
 
-//! The partition a negotiation uses: the options', else the Environment's, else the
-//! deterministic clique partition of the A2A graph. Throws if a given one does not fit.
-template <Environment E>
-[[nodiscard]] Partition choose_partition(const E& env,
-                                         const Graph& a2a,
-                                         const NegotiationOptions& options) {
-    if (options.partition) {
-        options.partition->validate_against(a2a);
-        return *options.partition;
+//! Negotiates in memory over the environment's A2A graph, again and again, keeping the graph,
+//! partition, transport, agents and their buffers between runs. With a world model and policy
+//! that do not allocate, a warm Negotiator's run allocates nothing (tested with a counting
+//! allocator). One Negotiator serves one thread.
+template <Environment E, class Model, class Pol>
+    requires WorldModel<Model, E> && Policy<Pol, trajectory_t<E>>
+class Negotiator {
+public:
+    using Trajectory = trajectory_t<E>;
+
+    template <class Obs = NullObserver>
+        requires Observer<std::remove_cvref_t<Obs>, Trajectory>
+    void run(const E& env,
+             const Model& model,
+             const Pol& policy,
+             const NegotiationParams& params,
+             NegotiationResult<Trajectory>& result,
+             Obs&& observer = Obs{},
+             const NegotiationOptions& options = {}) {
+        params.validate();
+        a2a_graph_into(env, graph_);
+        const Partition* partition = &partition_;
+        if (options.partition) {
+            options.partition->validate_against(graph_);
+            partition = &*options.partition;
+        } else if constexpr (PartitionedEnvironment<E>) {
+            env.partition().validate_against(graph_);
+            partition = &env.partition();
+        } else {
+            partition_.rebuild_cliques(graph_);
+        }
+        transport_.reset(graph_);
+        if (options.shuffle_arrivals) {
+            transport_.shuffle_arrivals(options.shuffle_seed);
+        }
+        driver_.run(transport_, env, model, policy, *partition, params, observer, result);
     }
-    if constexpr (PartitionedEnvironment<E>) {
-        const Partition& partition = env.partition();
-        partition.validate_against(a2a);
-        return partition;
-    }
-    return Partition::cliques(a2a);
-}
+
+    //! The A2A graph and partition of the last run.
+    [[nodiscard]] const Graph& graph() const noexcept { return graph_; }
+    [[nodiscard]] const Partition& partition() const noexcept { return partition_; }
+
+private:
+    Graph graph_;
+    Partition partition_;
+    InMemoryTransport transport_;
+    SyncDriver<E, Model, Pol> driver_;
+};
 
 //! Runs the negotiation over any Transport whose links are the environment's A2A graph.
 template <Environment E, class Model, class Pol, Transport T, class Obs = NullObserver>
@@ -63,21 +94,13 @@ template <Environment E, class Model, class Pol, Transport T, class Obs = NullOb
                                                               const Partition& partition,
                                                               const NegotiationParams& params,
                                                               Obs&& observer = Obs{}) {
-        params.validate();
-        using Agent = NegotiationAgent<E, Model, Pol>;
-        const PacketCodec<trajectory_t<E>> codec(model.latent_dim());
-        std::vector<Agent> agents;
-        agents.reserve(env.agent_count());
-        for (std::size_t i = 0; i < env.agent_count(); ++i) {
-            agents.emplace_back(local_knowledge(env, agent_at(i), partition), model, policy, params,
-                                codec);
-        }
-        SyncDriver<E, Model, Pol, T, std::remove_reference_t<Obs>> driver(agents, partition, params,
-                                                                          transport, observer);
-        return driver.run();
+        SyncDriver<E, Model, Pol> driver;
+        NegotiationResult<trajectory_t<E>> result;
+        driver.run(transport, env, model, policy, partition, params, observer, result);
+        return result;
     }
 
-//! Runs the negotiation in memory over the environment's one-hop A2A graph.
+//! Runs one negotiation in memory over the environment's one-hop A2A graph.
 template <Environment E, class Model, class Pol, class Obs = NullObserver>
     requires WorldModel<Model, E> && Policy<Pol, trajectory_t<E>> &&
         Observer<std::remove_cvref_t<Obs>, trajectory_t<E>>
@@ -87,15 +110,10 @@ template <Environment E, class Model, class Pol, class Obs = NullObserver>
                                                          const NegotiationParams& params,
                                                          Obs&& observer = Obs{},
                                                          const NegotiationOptions& options = {}) {
-        params.validate();
-        const Graph a2a = a2a_graph(env);
-        const Partition partition = choose_partition(env, a2a, options);
-        InMemoryTransport transport(a2a);
-        if (options.shuffle_arrivals) {
-            transport.shuffle_arrivals(options.shuffle_seed);
-        }
-        return negotiate_over(transport, env, model, policy, partition, params,
-                              std::forward<Obs>(observer));
+        Negotiator<E, Model, Pol> negotiator;
+        NegotiationResult<trajectory_t<E>> result;
+        negotiator.run(env, model, policy, params, result, std::forward<Obs>(observer), options);
+        return result;
     }
 
 }  // namespace wonder

@@ -24,9 +24,9 @@ namespace wonder {
 //! an unknown agent, lists an agent as its own neighbour, or is not symmetric (links are two-way
 //! by the −90 dBm rule, so an asymmetric list is a bug in the caller).
 template <Environment E>
-[[nodiscard]] Graph a2a_graph(const E& env) {
+void a2a_graph_into(const E& env, Graph& graph) {
     const std::size_t n = env.agent_count();
-    Graph graph(n);
+    graph.reset(n);
     for (std::size_t i = 0; i < n; ++i) {
         for (const AgentId j : env.neighbours(agent_at(i))) {
             if (j.index() >= n) {
@@ -42,10 +42,10 @@ template <Environment E>
     graph.finalise();
     for (std::size_t i = 0; i < n; ++i) {
         for (const std::uint32_t j : graph.neighbours(i)) {
-            const auto listed = env.neighbours(agent_at(j));
+            const auto& listed = env.neighbours(agent_at(j));
             if (std::find(std::ranges::begin(listed), std::ranges::end(listed), agent_at(i)) ==
                 std::ranges::end(listed)) {
-                const auto mine = env.neighbours(agent_at(i));
+                const auto& mine = env.neighbours(agent_at(i));
                 const bool i_lists_j = std::find(std::ranges::begin(mine), std::ranges::end(mine),
                                                  agent_at(j)) != std::ranges::end(mine);
                 detail::fail(ErrorCode::invalid_input,
@@ -54,6 +54,13 @@ template <Environment E>
             }
         }
     }
+}
+
+//! The A2A graph of `env`, freshly allocated (see a2a_graph_into).
+template <Environment E>
+[[nodiscard]] Graph a2a_graph(const E& env) {
+    Graph graph;
+    a2a_graph_into(env, graph);
     return graph;
 }
 
@@ -66,33 +73,39 @@ public:
     //! a subgraph and takes, in increasing id, every unassigned neighbour adjacent to all members
     //! so far. Depends only on the graph, so every agent computes the same partition.
     [[nodiscard]] static Partition cliques(const Graph& a2a) {
+        Partition partition;
+        partition.rebuild_cliques(a2a);
+        return partition;
+    }
+
+    //! The clique partition of `a2a`, computed into this object's storage.
+    void rebuild_cliques(const Graph& a2a) {
         const std::size_t n = a2a.vertex_count();
-        std::vector<SubgraphId> subgraph_of(n);
-        std::vector<bool> assigned(n, false);
+        subgraph_of_.resize(n);
+        assigned_.assign(n, false);
         std::uint32_t next = 0;
-        std::vector<std::size_t> members;
         for (std::size_t i = 0; i < n; ++i) {
-            if (assigned[i]) {
+            if (assigned_[i]) {
                 continue;
             }
-            members.assign(1, i);
-            assigned[i] = true;
-            subgraph_of[i] = SubgraphId{next};
+            scratch_.assign(1, i);
+            assigned_[i] = true;
+            subgraph_of_[i] = SubgraphId{next};
             for (const std::uint32_t j : a2a.neighbours(i)) {
-                if (assigned[j]) {
+                if (assigned_[j]) {
                     continue;
                 }
-                const bool joins_all = std::all_of(members.begin(), members.end(),
+                const bool joins_all = std::all_of(scratch_.begin(), scratch_.end(),
                                                    [&](auto m) { return a2a.adjacent(m, j); });
                 if (joins_all) {
-                    members.push_back(j);
-                    assigned[j] = true;
-                    subgraph_of[j] = SubgraphId{next};
+                    scratch_.push_back(j);
+                    assigned_[j] = true;
+                    subgraph_of_[j] = SubgraphId{next};
                 }
             }
             ++next;
         }
-        return Partition(a2a, std::move(subgraph_of));
+        index(a2a);
     }
 
     //! A user's partition: `subgraph_of[i]` for every agent, ids dense from 0. Throws
@@ -103,7 +116,10 @@ public:
             detail::fail(ErrorCode::invalid_input, "partition assigns ", subgraph_of.size(),
                          " agents but the A2A graph has ", a2a.vertex_count());
         }
-        return Partition(a2a, std::move(subgraph_of));
+        Partition partition;
+        partition.subgraph_of_ = std::move(subgraph_of);
+        partition.index(a2a);
+        return partition;
     }
 
     [[nodiscard]] std::size_t agent_count() const noexcept { return subgraph_of_.size(); }
@@ -139,13 +155,16 @@ public:
     }
 
 private:
-    Partition(const Graph& a2a, std::vector<SubgraphId> subgraph_of)
-        : subgraph_of_(std::move(subgraph_of)) {
+    //! Builds members and the subgraph graph from subgraph_of_, and validates.
+    void index(const Graph& a2a) {
         std::size_t count = 0;
         for (const SubgraphId s : subgraph_of_) {
             count = std::max<std::size_t>(count, s.index() + 1);
         }
         members_.resize(count);
+        for (auto& group : members_) {
+            group.clear();
+        }
         for (std::size_t i = 0; i < subgraph_of_.size(); ++i) {
             members_[subgraph_of_[i].index()].push_back(agent_at(i));
         }
@@ -157,7 +176,7 @@ private:
             }
         }
         validate_against(a2a);
-        subgraph_graph_ = Graph(count);
+        subgraph_graph_.reset(count);
         for (std::size_t i = 0; i < a2a.vertex_count(); ++i) {
             for (const std::uint32_t j : a2a.neighbours(i)) {
                 subgraph_graph_.add_edge(subgraph_of_[i].index(), subgraph_of_[j].index());
@@ -169,6 +188,8 @@ private:
     std::vector<SubgraphId> subgraph_of_;
     std::vector<std::vector<AgentId>> members_;
     Graph subgraph_graph_;
+    std::vector<bool> assigned_;        // scratch of rebuild_cliques
+    std::vector<std::size_t> scratch_;  // scratch of rebuild_cliques
 };
 
 }  // namespace wonder

@@ -5,7 +5,8 @@
 //! passes each transmission to the Transport and each inbox back. It never reads an agent's
 //! messages and never gives an agent anything but its own LocalKnowledge. The only global fact
 //! it uses is whether any agent will still propose, to skip rounds in which nothing would be
-//! sent (an idle round changes no state).
+//! sent (an idle round changes no state). A driver keeps its agents and buffers between runs,
+//! so repeated negotiations (one per synchronisation step) allocate nothing once warm.
 #ifndef WONDER_NEGOTIATION_SYNC_DRIVER_HPP
 #define WONDER_NEGOTIATION_SYNC_DRIVER_HPP
 
@@ -13,7 +14,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
-#include <utility>
 #include <vector>
 
 #include <wonder/concepts/observer.hpp>
@@ -24,46 +24,61 @@
 
 namespace wonder {
 
-//! Drives one negotiation of `agents` over `transport`.
-template <Environment E, class Model, class Pol, Transport T, class Obs>
-    requires Observer<std::remove_cvref_t<Obs>, trajectory_t<E>>
+template <Environment E, class Model, class Pol>
+    requires WorldModel<Model, E> && Policy<Pol, trajectory_t<E>>
 class SyncDriver {
 public:
     using Trajectory = trajectory_t<E>;
     using Agent = NegotiationAgent<E, Model, Pol>;
 
-    SyncDriver(std::vector<Agent>& agents,
-               const Partition& partition,
-               const NegotiationParams& params,
-               T& transport,
-               Obs& observer)
-        : agents_(&agents),
-          partition_(&partition),
-          params_(params),
-          transport_(&transport),
-          observer_(&observer) {}
-
-    NegotiationResult<Trajectory> run() {
-        NegotiationResult<Trajectory> result;
-        for (std::uint32_t round = 1; round <= params_.rounds; ++round) {
-            const bool anyone_proposing = std::any_of(agents_->begin(), agents_->end(),
+    //! Negotiates over `transport`, whose links must be the environment's A2A graph, and
+    //! writes the outcome into `result` (reusing its storage).
+    template <Transport T, class Obs>
+        requires Observer<Obs, Trajectory>
+    void run(T& transport,
+             const E& env,
+             const Model& model,
+             const Pol& policy,
+             const Partition& partition,
+             const NegotiationParams& params,
+             Obs& observer,
+             NegotiationResult<Trajectory>& result) {
+        params.validate();
+        if (partition.agent_count() != env.agent_count()) {
+            detail::fail(ErrorCode::invalid_input, "partition covers ", partition.agent_count(),
+                         " agents but the environment has ", env.agent_count());
+        }
+        codec_ = PacketCodec<Trajectory>(model.latent_dim());
+        agents_.resize(env.agent_count());
+        for (std::size_t i = 0; i < agents_.size(); ++i) {
+            agents_[i].prepare(env, agent_at(i), partition, model, policy, params, codec_);
+        }
+        result.commits.clear();
+        result.traffic = Traffic{};
+        result.rounds_run = 0;
+        for (std::uint32_t round = 1; round <= params.rounds; ++round) {
+            const bool anyone_proposing = std::any_of(agents_.begin(), agents_.end(),
                                                       [](const Agent& a) { return a.proposing(); });
             if (!anyone_proposing) {
                 break;
             }
-            run_round(round, result);
+            run_round(transport, partition, params, observer, round, result);
         }
-        finish(result);
-        return result;
+        finish(observer, result);
     }
 
-private:
-    static constexpr bool recording = !std::is_same_v<std::remove_cvref_t<Obs>, NullObserver>;
+    //! The agents of the last run, for inspection.
+    [[nodiscard]] std::span<const Agent> agents() const noexcept { return agents_; }
 
-    void slot(Phase phase) {
-        for (Agent& agent : *agents_) {
+private:
+    template <class Obs>
+    static constexpr bool recording = !std::is_same_v<Obs, NullObserver>;
+
+    template <Transport T>
+    void slot(T& transport, Phase phase) {
+        for (Agent& agent : agents_) {
             if (auto message = agent.send(phase)) {
-                transport_->send(agent.id(), message->to, message->bytes, message->bits);
+                transport.send(agent.id(), message->to, message->bytes, message->bits);
                 const auto k = static_cast<std::size_t>(message->kind);
                 round_traffic_.transmissions[k] += 1;
                 round_traffic_.deliveries[k] += message->to.size();
@@ -72,80 +87,88 @@ private:
                 round_traffic_.proposal_bits_sent[k] += message->proposal_bits;
             }
         }
-        transport_->deliver();
-        for (Agent& agent : *agents_) {
-            agent.receive(phase, transport_->inbox(agent.id()));
+        transport.deliver();
+        for (Agent& agent : agents_) {
+            agent.receive(phase, transport.inbox(agent.id()));
         }
     }
 
-    void run_round(std::uint32_t round, NegotiationResult<Trajectory>& result) {
+    template <Transport T, class Obs>
+    void run_round(T& transport,
+                   const Partition& partition,
+                   const NegotiationParams& params,
+                   Obs& observer,
+                   std::uint32_t round,
+                   NegotiationResult<Trajectory>& result) {
         round_traffic_ = Traffic{};
-        for (Agent& agent : *agents_) {
+        for (Agent& agent : agents_) {
             agent.begin_round(round);
         }
-        slot(Phase::local);
-        if constexpr (recording) {
-            for (Agent& agent : *agents_) {
+        slot(transport, Phase::local);
+        if constexpr (recording<Obs>) {
+            for (Agent& agent : agents_) {
                 agent.snapshot_pool();
             }
         }
-        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
-            slot(Phase::relay_cross);
-            slot(Phase::relay_intra);
+        for (std::size_t hop = 0; hop < params.k_dep; ++hop) {
+            slot(transport, Phase::relay_cross);
+            slot(transport, Phase::relay_intra);
         }
-        for (Agent& agent : *agents_) {
+        for (Agent& agent : agents_) {
             agent.elect();
         }
-        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
-            slot(Phase::vote_cross);
-            slot(Phase::vote_intra);
+        for (std::size_t hop = 0; hop < params.k_dep; ++hop) {
+            slot(transport, Phase::vote_cross);
+            slot(transport, Phase::vote_intra);
         }
-        for (Agent& agent : *agents_) {
+        for (Agent& agent : agents_) {
             agent.decide();
         }
-        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
-            slot(Phase::announce_cross);
-            slot(Phase::announce_intra);
+        for (std::size_t hop = 0; hop < params.k_dep; ++hop) {
+            slot(transport, Phase::announce_cross);
+            slot(transport, Phase::announce_intra);
         }
-        std::vector<Commit<Trajectory>> commits;
-        for (Agent& agent : *agents_) {
+        const std::size_t first_commit = result.commits.size();
+        for (Agent& agent : agents_) {
             if (agent.committed_this_round()) {
-                commits.push_back(*agent.own_commit());
+                result.commits.push_back(*agent.own_commit());
             }
         }
-        if constexpr (recording) {
-            observer_->on_round(make_record(round, commits));
+        if constexpr (recording<Obs>) {
+            observer.on_round(make_record(partition, round, result, first_commit));
         }
-        for (Agent& agent : *agents_) {
+        for (Agent& agent : agents_) {
             agent.end_round();
         }
-        result.commits.insert(result.commits.end(), commits.begin(), commits.end());
         result.traffic += round_traffic_;
         result.rounds_run = round;
     }
 
-    RoundRecord<Trajectory> make_record(std::uint32_t round,
-                                        const std::vector<Commit<Trajectory>>& commits) const {
+    RoundRecord<Trajectory> make_record(const Partition& partition,
+                                        std::uint32_t round,
+                                        const NegotiationResult<Trajectory>& result,
+                                        std::size_t first_commit) const {
         RoundRecord<Trajectory> record;
         record.round = round;
         record.traffic = round_traffic_;
-        record.commits = commits;
-        for (const Agent& agent : *agents_) {
+        record.commits.assign(result.commits.begin() + static_cast<std::ptrdiff_t>(first_commit),
+                              result.commits.end());
+        for (const Agent& agent : agents_) {
             const auto local = agent.local_proposals();
             record.local.emplace_back(local.begin(), local.end());
         }
-        const std::size_t subgraphs = partition_->subgraph_count();
+        const std::size_t subgraphs = partition.subgraph_count();
         record.pools.resize(subgraphs);
         record.views.resize(subgraphs);
         record.votes.resize(subgraphs);
         for (std::size_t s = 0; s < subgraphs; ++s) {
-            const auto members = partition_->members(SubgraphId{static_cast<std::uint32_t>(s)});
-            const Agent& first = (*agents_)[members.front().index()];
+            const auto members = partition.members(SubgraphId{static_cast<std::uint32_t>(s)});
+            const Agent& first = agents_[members.front().index()];
             record.pools[s].assign(first.reduced_pool().begin(), first.reduced_pool().end());
             record.views[s].assign(first.pool().begin(), first.pool().end());
             record.votes[s] = first.vote();
             for (const AgentId member : members) {
-                const Agent& other = (*agents_)[member.index()];
+                const Agent& other = agents_[member.index()];
                 WONDER_ASSERT(
                     std::ranges::equal(other.pool(), first.pool()) && other.vote() == first.vote(),
                     "members of one subgraph disagree on its pool or vote");
@@ -154,13 +177,14 @@ private:
         return record;
     }
 
-    void finish(NegotiationResult<Trajectory>& result) {
-        const std::size_t n = agents_->size();
-        result.plan = JointPlan(n);
+    template <class Obs>
+    void finish(Obs& observer, NegotiationResult<Trajectory>& result) {
+        const std::size_t n = agents_.size();
+        result.plan.reset_all(n);
         result.source.assign(n, PlanSource::base);
         bool any_active = false;
         bool all_active_ended = true;
-        for (Agent& agent : *agents_) {
+        for (Agent& agent : agents_) {
             if (agent.active()) {
                 any_active = true;
                 all_active_ended = all_active_ended && agent.ended();
@@ -178,14 +202,11 @@ private:
         } else {
             result.status = NegotiationStatus::round_limit;
         }
-        observer_->on_finish(result);
+        observer.on_finish(result);
     }
 
-    std::vector<Agent>* agents_;
-    const Partition* partition_;
-    NegotiationParams params_;
-    T* transport_;
-    Obs* observer_;
+    std::vector<Agent> agents_;
+    PacketCodec<Trajectory> codec_{0};
     Traffic round_traffic_;
 };
 
