@@ -679,7 +679,12 @@ namespace detail {
 //! Checks a building for use as a prism; throws wonder::Error naming it otherwise.
 inline void validate_building(const Building& b, std::size_t index) {
     const auto name = [&]() {
-        return b.name.empty() ? std::string("#") + std::to_string(index) : b.name;
+        std::string label = b.name;
+        if (label.empty()) {
+            label = "#";
+            label += std::to_string(index);
+        }
+        return label;
     };
     if (!(b.height > 0.0) || !std::isfinite(b.height)) {
         wonder::detail::fail(ErrorCode::invalid_input, "building ", name(), " has height ",

@@ -1438,7 +1438,6 @@ inline std::optional<double> json_length(const nlohmann::json& v) {
                 wonder::detail::fail(ErrorCode::parse_error, source, ": building ", r.name,
                                      " has a footprint of zero area");
             }
-            std::optional<double> height;
             const auto tag = [&](const char* key) -> const nlohmann::json* {
                 if (r.properties == nullptr || !r.properties->contains(key)) {
                     return nullptr;
@@ -1446,16 +1445,18 @@ inline std::optional<double> json_length(const nlohmann::json& v) {
                 const auto& v = (*r.properties)[key];
                 return v.is_null() ? nullptr : &v;
             };
+            // 0 means "not known yet"; every rule below only accepts positive heights.
+            double height = 0.0;
             if (const auto* h = tag("height")) {
-                height = detail::json_length(*h);
-                if (!height || !(*height > 0.0)) {
-                    height.reset();
+                const auto value = detail::json_length(*h);
+                if (value && *value > 0.0) {
+                    height = *value;
+                    ++report.height_from_tag;
+                } else {
                     ++report.height_unparsed;
                 }
             }
-            if (height) {
-                ++report.height_from_tag;
-            } else {
+            if (height == 0.0) {
                 for (const char* key : {"building:levels", "levels"}) {
                     if (const auto* l = tag(key)) {
                         const auto levels = detail::json_length(*l);
@@ -1467,11 +1468,11 @@ inline std::optional<double> json_length(const nlohmann::json& v) {
                     }
                 }
             }
-            if (!height) {
+            if (height == 0.0) {
                 height = options.default_height;
                 ++report.height_default;
             }
-            b.height = *height;
+            b.height = height;
             b.material = Material::unknown;
             if (const auto* m = tag("building:material"); m != nullptr && m->is_string()) {
                 b.material = material_from_name(m->get<std::string>());
