@@ -6,6 +6,10 @@
 #include <doctest/doctest.h>
 
 #include <wonder/diagnostics/payload.hpp>
+#include <wonder/negotiation/negotiate.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+#include <wonder/reference/oracle_model.hpp>
+#include <wonder/reference/toy_environment.hpp>
 
 namespace wd = wonder::diagnostics;
 
@@ -97,13 +101,63 @@ TEST_CASE("measured traffic beside the closed form") {
     traffic.bits_sent[local] = 31'000;
     traffic.transmissions[local] = 10;
     const wd::MeasuredPayload measured = wd::measured_payload(traffic);
-    CHECK(measured.proposals_sent == 42);
-    CHECK(measured.local_proposals_sent == 30);
-    CHECK(measured.relay_proposals_sent == 12);
+    CHECK(measured.proposals_of(wonder::MessageKind::local) == 30);
+    CHECK(measured.proposals_of(wonder::MessageKind::relay) == 12);
     CHECK(measured.bits_per_proposal() == 1024.0);
     CHECK(measured.total_bits == 31'000);
-    CHECK(measured.transmissions == 10);
-    CHECK(measured.closed_form_proposals == 144);
+    CHECK(measured.total_transmissions == 10);
+    CHECK(measured.transmissions[local] == 10);
+    // Closed form: 3 · 10 · 3 = 90 local, 3 · 3 · 3 · 2 = 54 relayed, 144 · 32 · 32 bit.
+    CHECK(measured.closed_form_local_proposals == 90);
+    CHECK(measured.closed_form_relay_proposals == 54);
     CHECK(measured.closed_form_proposal_bits == 147'456);
-    CHECK(measured.within_closed_form());
+}
+
+TEST_CASE("a protocol run on the paper's 3/4/3 topology beside the closed form") {
+    using namespace wonder::reference;
+    // Ten agents in cliques {0,1,2}, {3,4,5,6}, {7,8,9}, chained by the links 2-3 and 6-7, so
+    // the clique partition has the paper's sizes; eight candidates each, so pools are full.
+    ToyInstance instance = ToyInstance::random(5, 10, ToyTopology::chain, 8);
+    instance.links.clear();
+    const auto clique = [&](std::size_t first, std::size_t size) {
+        for (std::size_t a = first; a < first + size; ++a) {
+            for (std::size_t b = a + 1; b < first + size; ++b) {
+                instance.links.emplace_back(a, b);
+            }
+        }
+    };
+    clique(0, 3);
+    clique(3, 4);
+    clique(7, 3);
+    instance.links.emplace_back(2, 3);
+    instance.links.emplace_back(6, 7);
+    const ToyEnvironment env(instance);
+    const OracleModel model(env);
+    // A threshold below every score: the policy never ends, so every round runs.
+    const GreedyPolicy always{-1e30F};
+    for (const std::uint64_t rounds : {1ULL, 3ULL}) {
+        CAPTURE(rounds);
+        wonder::NegotiationParams params;
+        params.rounds = rounds;
+        params.fallback = wonder::Fallback::keep_base;
+        const auto result = wonder::negotiate(env, model, always, params);
+        wd::PayloadSetting setting;
+        setting.rounds = rounds;
+        const wd::MeasuredPayload measured = wd::measured_payload(result.traffic, setting);
+        CHECK(measured.total_bits == result.traffic.total_bits());
+        // Round r has N − (r − 1) active agents (one commit per round on this single-view
+        // topology), each sending K_c = 3 proposals: the closed form's N·K_c holds for round 1
+        // and bounds the rest.
+        std::uint64_t expected_local = 0;
+        for (std::uint64_t r = 0; r < rounds; ++r) {
+            expected_local += (10 - r) * 3;
+        }
+        CHECK(measured.proposals_of(wonder::MessageKind::local) == expected_local);
+        CHECK(measured.proposals_of(wonder::MessageKind::local) <=
+              measured.closed_form_local_proposals);
+        if (rounds == 1) {
+            CHECK(measured.proposals_of(wonder::MessageKind::local) ==
+                  measured.closed_form_local_proposals);
+        }
+    }
 }

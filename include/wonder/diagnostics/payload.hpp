@@ -16,6 +16,7 @@
 #ifndef WONDER_DIAGNOSTICS_PAYLOAD_HPP
 #define WONDER_DIAGNOSTICS_PAYLOAD_HPP
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -217,44 +218,57 @@ struct PayloadTable {
     return out;
 }
 
-//! What a run sent next to what the closed form allows for it (`app:comm`: "besides the
-//! formula, count what a real run sends"). Measured counts come from a NegotiationResult's
-//! Traffic; the closed form covers the proposal part only, for the setting's R.
+//! What a run sent next to the closed form (`app:comm`: "besides the formula, count what a real
+//! run sends"). Measured counts come from a NegotiationResult's Traffic, per message kind; the
+//! closed form's two proposal terms are split so each can be compared with the kind it models:
+//! N·K_c per round with MessageKind::local, S·K_c·K_dep per round with MessageKind::relay. The
+//! protocol also sends kinds the paper does not count (forwards inside a subgraph, votes,
+//! announcements), so the totals are not expected to match the closed form.
 struct MeasuredPayload {
-    std::uint64_t proposals_sent = 0;             ///< proposals in local and relay messages
-    std::uint64_t local_proposals_sent = 0;       ///< in MessageKind::local messages
-    std::uint64_t relay_proposals_sent = 0;       ///< in MessageKind::relay messages
-    std::uint64_t proposal_bits = 0;              ///< their `eq:proposal_packet` payload bits
-    std::uint64_t total_bits = 0;                 ///< everything on air, headers included
-    std::uint64_t transmissions = 0;              ///< multicasts of every kind
-    std::uint64_t closed_form_proposals = 0;      ///< R · (N K_c + S K_c K_dep)
-    std::uint64_t closed_form_proposal_bits = 0;  ///< closed_form_proposals · F_prop · b
-    //! Measured bits per proposal (0 when none was sent); compare with F_prop · b.
-    [[nodiscard]] double bits_per_proposal() const noexcept {
-        return proposals_sent == 0
-                   ? 0.0
-                   : static_cast<double>(proposal_bits) / static_cast<double>(proposals_sent);
+    std::array<std::uint64_t, message_kind_count> proposals{};      ///< proposals, by kind
+    std::array<std::uint64_t, message_kind_count> proposal_bits{};  ///< their packet bits
+    std::array<std::uint64_t, message_kind_count> transmissions{};  ///< multicasts, by kind
+    std::array<std::uint64_t, message_kind_count> bits{};           ///< all bits, headers included
+    std::uint64_t total_bits = 0;                                   ///< everything on air
+    std::uint64_t total_transmissions = 0;
+    std::uint64_t closed_form_local_proposals = 0;  ///< R · N · K_c
+    std::uint64_t closed_form_relay_proposals = 0;  ///< R · S · K_c · K_dep
+    std::uint64_t closed_form_proposal_bits = 0;    ///< (both terms) · F_prop · b
+
+    //! Proposals of one kind.
+    [[nodiscard]] std::uint64_t proposals_of(MessageKind kind) const noexcept {
+        return proposals[static_cast<std::size_t>(kind)];
     }
-    //! True when the run stayed within the closed-form proposal count.
-    [[nodiscard]] bool within_closed_form() const noexcept {
-        return proposals_sent <= closed_form_proposals;
+    //! Measured bits per proposal over every kind (0 when none was sent); compare with F_prop·b.
+    [[nodiscard]] double bits_per_proposal() const noexcept {
+        std::uint64_t count = 0;
+        std::uint64_t payload = 0;
+        for (std::size_t k = 0; k < message_kind_count; ++k) {
+            count += proposals[k];
+            payload += proposal_bits[k];
+        }
+        return count == 0 ? 0.0 : static_cast<double>(payload) / static_cast<double>(count);
     }
 };
 
 //! Puts a run's measured Traffic beside the closed form of `setting`.
 [[nodiscard]] inline MeasuredPayload measured_payload(const Traffic& traffic,
                                                       const PayloadSetting& setting = {}) {
+    using wonder::detail::payload_mul;
     const PayloadTable table = payload_table(setting);
     MeasuredPayload out;
-    const auto local = static_cast<std::size_t>(MessageKind::local);
-    const auto relay = static_cast<std::size_t>(MessageKind::relay);
-    out.local_proposals_sent = traffic.proposals_sent[local];
-    out.relay_proposals_sent = traffic.proposals_sent[relay];
-    out.proposals_sent = traffic.total_proposals();
-    out.proposal_bits = traffic.total_proposal_bits();
+    for (std::size_t k = 0; k < message_kind_count; ++k) {
+        out.proposals[k] = traffic.proposals_sent[k];
+        out.proposal_bits[k] = traffic.proposal_bits_sent[k];
+        out.transmissions[k] = traffic.transmissions[k];
+        out.bits[k] = traffic.bits_sent[k];
+    }
     out.total_bits = traffic.total_bits();
-    out.transmissions = traffic.total_transmissions();
-    out.closed_form_proposals = table.wonder_proposal_messages;
+    out.total_transmissions = traffic.total_transmissions();
+    out.closed_form_local_proposals =
+        payload_mul(payload_mul(setting.rounds, setting.agents), setting.k_c);
+    out.closed_form_relay_proposals =
+        table.wonder_proposal_messages - out.closed_form_local_proposals;
     out.closed_form_proposal_bits = table.wonder_proposal_bits;
     return out;
 }
