@@ -123,6 +123,7 @@ enum class PairScope {
     a2a_neighbours,  ///< only pairs that are one-hop A2A neighbours in the Environment
 };
 
+//! Which pairs `pair_gaps` measures (`fig:residual_curve`, left): active rule and scope.
 struct PairGapOptions {
     ActiveOptions active;
     PairScope scope = PairScope::all_pairs;

@@ -23,7 +23,6 @@
 namespace wonder::detail {
 
 //! Throws when the environment, evaluator and base plan disagree on the swarm.
-
 template <Environment E, PlanEvaluator V>
 void check_diagnostic_inputs(const E& env, V& evaluator, const JointPlan& base) {
     const std::size_t n = env.agent_count();

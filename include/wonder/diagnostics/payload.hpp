@@ -36,6 +36,7 @@ namespace wonder::detail {
     return a * b;
 }
 
+//! a + b, throwing instead of wrapping.
 [[nodiscard]] inline std::uint64_t payload_add(std::uint64_t a, std::uint64_t b) {
     if (b > std::numeric_limits<std::uint64_t>::max() - a) {
         fail(ErrorCode::invalid_argument, "payload: ", a, " + ", b, " overflows 64 bits");
