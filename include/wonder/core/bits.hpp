@@ -3,6 +3,7 @@
 #ifndef WONDER_CORE_BITS_HPP
 #define WONDER_CORE_BITS_HPP
 
+#include <algorithm>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -22,15 +23,21 @@ public:
         bits_ = 0;
     }
 
+    //! Appends the low `width` bits of `value` (1 <= width <= 64), a byte at a time.
     void write(std::uint64_t value, unsigned width) {
-        for (unsigned i = 0; i < width; ++i) {
-            if (bits_ % 8 == 0) {
+        if (width < 64) {
+            value &= (std::uint64_t{1} << width) - 1;
+        }
+        while (width > 0) {
+            const unsigned offset = bits_ % 8;
+            if (offset == 0) {
                 bytes_.push_back(std::byte{0});
             }
-            if (((value >> i) & 1U) != 0U) {
-                bytes_.back() |= std::byte{static_cast<unsigned char>(1U << (bits_ % 8))};
-            }
-            ++bits_;
+            const unsigned take = std::min(8U - offset, width);
+            bytes_.back() |= std::byte{static_cast<unsigned char>((value << offset) & 0xFFU)};
+            value >>= take;
+            width -= take;
+            bits_ += take;
         }
     }
 
@@ -57,20 +64,22 @@ public:
         }
     }
 
+    //! Reads `width` bits (1 <= width <= 64), a byte at a time.
     std::uint64_t read(unsigned width) {
         if (position_ + width > bit_count_) {
             detail::fail(ErrorCode::protocol_error, "truncated packet: wanted ", width,
                          " bits at bit ", position_, " of ", bit_count_);
         }
         std::uint64_t value = 0;
-        for (unsigned i = 0; i < width; ++i) {
-            const std::size_t bit = position_ + i;
-            const auto byte = std::to_integer<unsigned>(bytes_[bit / 8]);
-            if (((byte >> (bit % 8)) & 1U) != 0U) {
-                value |= std::uint64_t{1} << i;
-            }
+        unsigned filled = 0;
+        while (filled < width) {
+            const unsigned offset = position_ % 8;
+            const unsigned take = std::min(8U - offset, width - filled);
+            const auto byte = std::to_integer<std::uint64_t>(bytes_[position_ / 8]);
+            value |= ((byte >> offset) & ((std::uint64_t{1} << take) - 1)) << filled;
+            filled += take;
+            position_ += take;
         }
-        position_ += width;
         return value;
     }
 

@@ -118,6 +118,7 @@ public:
         committed_this_round_ = false;
         own_commit_.reset();
         context_.clear();
+        scored_context_size_ = no_scores;
     }
 
     [[nodiscard]] AgentId id() const noexcept { return local_.agent; }
@@ -294,7 +295,10 @@ public:
                 if (local_.candidates.empty()) {
                     return {std::nullopt, PlanSource::base};
                 }
-                score_candidates();
+                // The context only grows, so an unchanged size means the last scores still hold.
+                if (scored_context_size_ != context_.size()) {
+                    score_candidates();
+                }
                 top_k_indices(scores_.scores(), 1, order_);
                 return {CandidateIndex{static_cast<CandidateIndex::rep_type>(order_.front())},
                         PlanSource::best_local};
@@ -339,6 +343,7 @@ private:
                          local_.agent, "; expected ", count, " of width ", dim);
         }
         scores_.check(local_.agent);
+        scored_context_size_ = context_.size();
     }
 
     void rank_local_candidates() {
@@ -522,7 +527,9 @@ private:
     std::vector<Commit<Trajectory>> commit_stash_;
     std::vector<Commit<Trajectory>> commit_forward_;
 
+    static constexpr std::size_t no_scores = static_cast<std::size_t>(-1);
     CandidateScores scores_;
+    std::size_t scored_context_size_ = no_scores;  ///< context size scores_ were computed under
     std::vector<std::size_t> order_;
     BitWriter writer_;
 };
