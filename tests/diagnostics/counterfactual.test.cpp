@@ -1,5 +1,6 @@
 // Tests of diagnostics/counterfactual.hpp: Δ^CF, τ^CF (ties, empty feasible sets) and the
 // parallel plan, on the hand toy and against brute force on seeded random tables.
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -68,6 +69,11 @@ TEST_CASE("an empty swarm has an empty counterfactual set") {
     CHECK(set.agent_count() == 0);
     CHECK(set.base_score == 3.0);
     CHECK(wd::parallel_plan(set).agent_count() == 0);
+}
+
+TEST_CASE("a NaN balanced score is rejected") {
+    const TableInstance broken({2}, [](const State& s) { return s[0] == 1 ? std::nan("") : 0.0; });
+    CHECK_THROWS_AS((void)wd::counterfactual_best(broken, broken, JointPlan(1)), wonder::Error);
 }
 
 TEST_CASE("mismatched swarms are rejected with wonder::Error") {

@@ -121,6 +121,26 @@ TEST_CASE("a synergistic pair: negative gap, tie to the lower agent id") {
     CHECK(trace.rounds[1].gap == 0.0);
 }
 
+TEST_CASE("an empty swarm and agents without candidates") {
+    const TableInstance empty({}, [](const State&) { return 2.0; });
+    const auto trace = wd::sequential_plan(empty, empty, JointPlan(0));
+    CHECK(trace.scores == std::vector<double>(6, 2.0));
+    CHECK(trace.advantage == std::vector<double>(6, 0.0));
+    REQUIRE(trace.rounds.size() == 5);
+    CHECK(trace.commits.empty());
+    CHECK(trace.rounds[0].assumption1);
+    CHECK(trace.rounds[0].assumption2);
+    // Agent 1 has nothing feasible: it never commits and never counts in G_r.
+    const TableInstance gapped({1, 0}, [](const State& s) { return s[0] == 0 ? 1.0 : 0.0; });
+    const auto partial = wd::sequential_plan(gapped, gapped, JointPlan(2));
+    REQUIRE(partial.commits.size() == 1);
+    CHECK(partial.commits[0].agent == AgentId{0});
+    CHECK(partial.rounds[0].remaining == 1);
+    CHECK(partial.rounds[0].gap == 0.0);
+    CHECK(partial.rounds[1].remaining == 0);
+    CHECK_FALSE(partial.rounds[1].commit);
+}
+
 TEST_CASE("zero rounds and bad options") {
     const TableInstance toy = diag_test::hand_toy();
     wd::SequentialOptions options;

@@ -7,6 +7,7 @@
 #ifndef WONDER_DIAGNOSTICS_COUNTERFACTUAL_HPP
 #define WONDER_DIAGNOSTICS_COUNTERFACTUAL_HPP
 
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <ranges>
@@ -49,9 +50,15 @@ void check_diagnostic_inputs(const E& env, V& evaluator, const JointPlan& base) 
 namespace wonder::diagnostics {
 
 //! The balanced score J of a plan (`eq:constrained_deployment_problem`), read off the evaluator.
+//! Throws wonder::Error (model_error) on a NaN score, which would make every argmax arbitrary.
 template <PlanEvaluator V>
 [[nodiscard]] double balanced_score(V& evaluator, const JointPlan& plan) {
-    return static_cast<PlanValue>(evaluator.evaluate(plan)).score;
+    const double score = static_cast<PlanValue>(evaluator.evaluate(plan)).score;
+    if (std::isnan(score)) {
+        wonder::detail::fail(ErrorCode::model_error, "diagnostics: the evaluator returned a NaN ",
+                             "balanced score");
+    }
+    return score;
 }
 
 //! Counterfactual gain Δ^CF(τ_{i,k}; base) = J(base ⊕ (i, τ_{i,k})) − J(base)
