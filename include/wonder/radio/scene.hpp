@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -454,47 +455,64 @@ struct ServiceGrid {
 //! hit the roof edge anyway.
 class VerticalRayIndex {
 public:
-    //! Indexes every triangle of mesh; bin edge about `bin` metres (clamped to <= 1024 bins a
-    //! side).
+    //! Indexes every triangle of mesh; bin edge about `bin` metres (clamped to at most 1024
+    //! bins a side, and coarsened further if huge triangles would need more than
+    //! max_references bin entries). A mesh with non-finite coordinates gives an empty index.
     explicit VerticalRayIndex(const TriangleMesh& mesh, double bin = 8.0) : mesh_(&mesh) {
         const Bounds3 box = mesh.bounds();
-        if (box.empty()) {
+        const double span = std::max(box.max.x - box.min.x, box.max.y - box.min.y);
+        if (box.empty() || !std::isfinite(span) || !std::isfinite(bin)) {
             return;
         }
         min_x_ = box.min.x;
         min_y_ = box.min.y;
-        const double span = std::max(box.max.x - box.min.x, box.max.y - box.min.y);
-        bin_ = std::max(bin, span / 1024.0);
-        bin_ = std::max(bin_, 1e-3);
-        bins_x_ = static_cast<std::size_t>((box.max.x - box.min.x) / bin_) + 1;
-        bins_y_ = static_cast<std::size_t>((box.max.y - box.min.y) / bin_) + 1;
-        // Two passes (count, then fill) give a compact CSR layout.
-        std::vector<std::uint32_t> counts(bins_x_ * bins_y_ + 1, 0);
+        bin_ = std::max({bin, span / 1024.0, 1e-3});
+        std::vector<std::uint8_t> usable(mesh.size(), 0);
+        for (std::size_t t = 0; t < mesh.size(); ++t) {
+            const auto c = mesh.corners(t);
+            const double area2 =
+                (c[1].x - c[0].x) * (c[2].y - c[0].y) - (c[2].x - c[0].x) * (c[1].y - c[0].y);
+            usable[t] = std::abs(area2) < 1e-9 ? 0 : 1;
+        }
         const auto for_each_bin = [this](const std::array<Vec3, 3>& c, auto&& visit) {
-            const double lo_x = std::min({c[0].x, c[1].x, c[2].x});
-            const double hi_x = std::max({c[0].x, c[1].x, c[2].x});
-            const double lo_y = std::min({c[0].y, c[1].y, c[2].y});
-            const double hi_y = std::max({c[0].y, c[1].y, c[2].y});
-            const auto bx0 = bin_index(lo_x - min_x_, bins_x_);
-            const auto bx1 = bin_index(hi_x - min_x_, bins_x_);
-            const auto by0 = bin_index(lo_y - min_y_, bins_y_);
-            const auto by1 = bin_index(hi_y - min_y_, bins_y_);
+            const auto bx0 = bin_index(std::min({c[0].x, c[1].x, c[2].x}) - min_x_, bins_x_);
+            const auto bx1 = bin_index(std::max({c[0].x, c[1].x, c[2].x}) - min_x_, bins_x_);
+            const auto by0 = bin_index(std::min({c[0].y, c[1].y, c[2].y}) - min_y_, bins_y_);
+            const auto by1 = bin_index(std::max({c[0].y, c[1].y, c[2].y}) - min_y_, bins_y_);
             for (std::size_t by = by0; by <= by1; ++by) {
                 for (std::size_t bx = bx0; bx <= bx1; ++bx) {
                     visit(by * bins_x_ + bx);
                 }
             }
         };
-        std::vector<std::uint8_t> usable(mesh.size(), 0);
-        for (std::size_t t = 0; t < mesh.size(); ++t) {
-            const auto c = mesh.corners(t);
-            const double area2 =
-                (c[1].x - c[0].x) * (c[2].y - c[0].y) - (c[2].x - c[0].x) * (c[1].y - c[0].y);
-            if (std::abs(area2) < 1e-9) {
-                continue;
+        // Size the bins so that the reference list stays bounded, whatever the triangles.
+        for (;;) {
+            bins_x_ = static_cast<std::size_t>((box.max.x - box.min.x) / bin_) + 1;
+            bins_y_ = static_cast<std::size_t>((box.max.y - box.min.y) / bin_) + 1;
+            std::size_t total = 0;
+            for (std::size_t t = 0; t < mesh.size() && total <= max_references; ++t) {
+                if (usable[t] != 0) {
+                    const auto c = mesh.corners(t);
+                    const auto nx =
+                        bin_index(std::max({c[0].x, c[1].x, c[2].x}) - min_x_, bins_x_) -
+                        bin_index(std::min({c[0].x, c[1].x, c[2].x}) - min_x_, bins_x_) + 1;
+                    const auto ny =
+                        bin_index(std::max({c[0].y, c[1].y, c[2].y}) - min_y_, bins_y_) -
+                        bin_index(std::min({c[0].y, c[1].y, c[2].y}) - min_y_, bins_y_) + 1;
+                    total += nx * ny;
+                }
             }
-            usable[t] = 1;
-            for_each_bin(c, [&counts](std::size_t b) { ++counts[b + 1]; });
+            if (total <= max_references || (bins_x_ == 1 && bins_y_ == 1)) {
+                break;
+            }
+            bin_ *= 2.0;
+        }
+        // Two passes (count, then fill) give a compact CSR layout.
+        std::vector<std::uint32_t> counts(bins_x_ * bins_y_ + 1, 0);
+        for (std::size_t t = 0; t < mesh.size(); ++t) {
+            if (usable[t] != 0) {
+                for_each_bin(mesh.corners(t), [&counts](std::size_t b) { ++counts[b + 1]; });
+            }
         }
         for (std::size_t b = 1; b < counts.size(); ++b) {
             counts[b] += counts[b - 1];
@@ -502,14 +520,16 @@ public:
         offsets_ = counts;
         items_.resize(offsets_.back());
         for (std::size_t t = 0; t < mesh.size(); ++t) {
-            if (usable[t] == 0) {
-                continue;
+            if (usable[t] != 0) {
+                for_each_bin(mesh.corners(t), [this, &counts, t](std::size_t b) {
+                    items_[counts[b]++] = static_cast<std::uint32_t>(t);
+                });
             }
-            for_each_bin(mesh.corners(t), [this, &counts, t](std::size_t b) {
-                items_[counts[b]++] = static_cast<std::uint32_t>(t);
-            });
         }
     }
+
+    //! Cap on bin entries (triangle references) before the bins are coarsened.
+    static constexpr std::size_t max_references = std::size_t{1} << 25U;
 
     //! Height z of the highest triangle over (x, y), or nothing when the vertical line through
     //! (x, y) meets no (non-vertical) triangle.
@@ -678,13 +698,14 @@ namespace detail {
 
 //! Checks a building for use as a prism; throws wonder::Error naming it otherwise.
 inline void validate_building(const Building& b, std::size_t index) {
+    // A stream, not string concatenation: GCC 12 gives a false -Wrestrict for "#" + string.
     const auto name = [&]() {
-        std::string label = b.name;
-        if (label.empty()) {
-            label = "#";
-            label += std::to_string(index);
+        if (!b.name.empty()) {
+            return b.name;
         }
-        return label;
+        std::ostringstream label;
+        label << '#' << index;
+        return label.str();
     };
     if (!(b.height > 0.0) || !std::isfinite(b.height)) {
         wonder::detail::fail(ErrorCode::invalid_input, "building ", name(), " has height ",
@@ -839,12 +860,16 @@ inline Ring bridge_holes(const Ring& outer, const std::vector<Ring>& holes) {
         }
         return true;
     };
+    // The search resumes where the last ear was cut: neighbours of a cut ear are the likeliest
+    // new ears, which keeps the whole triangulation near O(n^2) instead of O(n^3).
+    std::size_t cursor = 0;
     while (left.size() > 3) {
         const std::size_t n = left.size();
         std::size_t pick = n;
         for (std::size_t k = 0; k < n; ++k) {
-            if (is_ear(k)) {
-                pick = k;
+            const std::size_t candidate = (cursor + k) % n;
+            if (is_ear(candidate)) {
+                pick = candidate;
                 break;
             }
         }
@@ -868,6 +893,7 @@ inline Ring bridge_holes(const Ring& outer, const std::vector<Ring>& holes) {
             out.push_back({a, b, c});
         }
         left.erase(left.begin() + static_cast<std::ptrdiff_t>(pick));
+        cursor = pick == 0 ? 0 : pick - 1;
     }
     if (left.size() == 3 &&
         detail::cross2(points[left[0]], points[left[1]], points[left[2]]) > 0.0) {

@@ -70,6 +70,9 @@ struct LoadOptions {
     //! The gateway is the boundary service cell nearest to this point; default: the grid's
     //! south-west corner.
     std::optional<Point2> gateway_hint;
+    //! GeoJSON only: keep only polygons tagged `building` or `building:part` (exports often
+    //! carry parks or squares too); off by default so untagged hand-made files load.
+    bool buildings_only = false;
     double storey_height = 3.0;        //!< metres per `building:levels` level
     double default_height = 10.0;      //!< height of a footprint with no usable height or levels
     UpAxis up_axis = UpAxis::z;        //!< meshes only: Sionna/Mitsuba scenes are z-up
@@ -86,6 +89,7 @@ struct LoadReport {
     std::size_t polygon_features = 0;       //!< features with a Polygon geometry
     std::size_t multipolygon_features = 0;  //!< features with a MultiPolygon geometry
     std::size_t skipped_features = 0;       //!< features with another or a null geometry
+    std::size_t untagged_polygons = 0;      //!< polygon features without a `building` tag
     std::size_t holes = 0;                  //!< inner rings kept as courtyards
     std::size_t height_from_tag = 0;        //!< buildings whose height came from `height`
     std::size_t height_from_levels = 0;     //!< ... from `building:levels` / `levels`
@@ -258,6 +262,17 @@ inline Scene finish_mesh_scene(std::string name,
                                LoadReport& report) {
     Bounds3 all;
     for (const auto& part : parts) {
+        // After transforms and the float conversion a coordinate may have overflowed; refuse
+        // anything beyond 10 000 km, which no city needs and the grid code cannot index.
+        for (const auto& v : part.mesh.vertices) {
+            for (const float c : v) {
+                if (!std::isfinite(c) || std::abs(c) > 1.0e7F) {
+                    wonder::detail::fail(ErrorCode::parse_error, report.path, ": shape '",
+                                         part.name, "' has a vertex coordinate ", c,
+                                         " outside +-1e7 m");
+                }
+            }
+        }
         all.add(part.mesh.bounds());
         report.triangles_read += part.mesh.size();
     }
@@ -1370,6 +1385,17 @@ inline std::optional<double> json_length(const nlohmann::json& v) {
                         name = (*props)[key].get<std::string>();
                         break;
                     }
+                }
+            }
+            const auto tagged = [props](const char* key) {
+                return props != nullptr && props->contains(key) && !(*props)[key].is_null() &&
+                       !((*props)[key].is_string() && (*props)[key].get<std::string>() == "no");
+            };
+            if (!tagged("building") && !tagged("building:part")) {
+                ++report.untagged_polygons;
+                if (options.buildings_only) {
+                    ++report.skipped_features;
+                    continue;
                 }
             }
             if (gtype == "Polygon") {
