@@ -127,6 +127,10 @@ template <class... Parts>
     if (end == begin || *end != '\0' || std::isnan(value)) {
         fail_at(source, node, what, " '", text, "' is not a number");
     }
+    if (!std::isfinite(value)) {
+        // An infinite cost makes every gain against an infeasible base inf − inf = NaN.
+        fail_at(source, node, what, " '", text, "' must be finite");
+    }
     return value;
 }
 

@@ -6,6 +6,7 @@
 // changes).
 #include <cstdint>
 #include <exception>
+#include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -84,6 +85,8 @@ int main(int argc, char** argv) {
                  "also find the optimum by enumerating every assignment (small problems only)");
     CLI11_PARSE(app, argc, argv);
 
+    // Costs are printed in full (default precision would round 1234567 to 1.23457e+06).
+    std::cout << std::setprecision(15);
     try {
         const dcop::Problem problem = dcop::Problem::load(file);
         const std::optional<std::uint64_t> initial_seed =

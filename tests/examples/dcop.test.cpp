@@ -163,6 +163,8 @@ TEST_CASE("loader errors name the file and the problem") {
               .find("listed twice") != std::string::npos);
     CHECK(message_of(constraint("variables: [a, b], values: {x: \"0 1\"}")).find("not a number") !=
           std::string::npos);
+    CHECK(message_of(constraint("variables: [a, b], values: {inf: \"0 1\"}"))
+              .find("must be finite") != std::string::npos);
     CHECK(message_of(constraint("variables: [a, a], values: {1: \"0 1\"}")).find("twice") !=
           std::string::npos);
     CHECK(message_of(head + "constraints:\n  c: {type: intention, function: a + b}\n")
