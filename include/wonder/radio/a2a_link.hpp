@@ -20,6 +20,8 @@
 //! marble, brick, ground and unknown use "concrete" (5 + 4 f dB); glass and metal use
 //! "IRR glass" (23 + 0.3 f dB; metal-coated glazing, the closest entry to a metal facade); wood
 //! uses "wood" (4.85 + 0.12 f dB). At 3.5 GHz: concrete 19 dB, IRR glass 24.05 dB, wood 5.27 dB.
+//! Every budget also subtracts A2aParams::margin_db (20 dB by default: fading and shadowing,
+//! calibrated so that the connectivity constraint binds; LoS range 288 m, NLoS 107 m).
 //! A link is up iff both directions receive at least the threshold (two-way rule); the budget is
 //! computed over one canonical ordering of the pair, so links are reciprocal by construction.
 #ifndef WONDER_RADIO_A2A_LINK_HPP
@@ -53,6 +55,12 @@ struct A2aParams {
     double backhaul_radius = 150.0;     //!< calibrated direct-access radius around the gateway
     bool penetration = true;            //!< add per-crossing and indoor losses where blocked
     double indoor_loss_db_per_m = 0.5;  //!< 38.901 O2I indoor loss
+    //! Link margin subtracted from every budget: 10 dB for small-scale fading (Rician, ~99 %
+    //! reliability) plus 10 dB for shadowing (about 1.645 sigma with 36.777's NLoS sigma of
+    //! 6 dB). It is also the calibration that makes the connectivity constraint bind: with 0 dB
+    //! the LoS range at -90 dBm is 2.3 km and no spread in a 700 m window ever breaks a link
+    //! (docs/radio-physics.md gives the figures over seeds 0-5).
+    double margin_db = 20.0;
 
     //! Throws wonder::Error on a non-physical value.
     void validate() const {
@@ -150,8 +158,8 @@ struct LinkBudget {
             }
         }
     }
-    const double forward =
-        params.tx_power_dbm + 2.0 * params.antenna_gain_dbi - out.path_loss_db - out.penetration_db;
+    const double forward = params.tx_power_dbm + 2.0 * params.antenna_gain_dbi - out.path_loss_db -
+                           out.penetration_db - params.margin_db;
     const double backward = forward;  // same transmit power and gains at both ends
     out.rx_power_dbm = forward;
     out.up = forward >= params.threshold_dbm && backward >= params.threshold_dbm;

@@ -650,10 +650,29 @@ private:
 
 // ---- Field ----------------------------------------------------------------------------------
 
+namespace detail {
+
+//! Gains as fixed-point integers in units of 2^-72. Integer addition is associative, so a total
+//! kept by adding and subtracting these is bit-identical to summing them afresh: the incremental
+//! field then equals full recomputation exactly, even in cells where the total cancels to 0.
+//! Float gains of 2^-48 and above (received power above about -120 dBm at 25 dBm EIRP, well
+//! under the -87 dBm noise floor) convert exactly; smaller ones are truncated, by less than
+//! 1e-19 mW. The largest gain representable in a sum, 2^-9, is a receiver 15 cm from the
+//! antenna.
+inline constexpr double fixed_gain_scale = 0x1p72;
+
+[[nodiscard]] inline std::int64_t fixed_gain(float gain) noexcept {
+    WONDER_ASSERT(gain >= 0.0F && gain < 0x1p-12F, "A2G gain within the fixed-point range");
+    return static_cast<std::int64_t>(static_cast<double>(gain) * fixed_gain_scale);
+}
+
+}  // namespace detail
+
 //! The swarm's received power field over the service cells (`eq:ground_service_metrics`):
 //! per cell the serving (strongest) UAV, its power P_{i*}(x) and the total power of all UAVs,
 //! in mW. Interference is total - serving. Supports full recomputation (assign) and the
-//! incremental "one UAV moved" update (replace), which agree to rounding.
+//! incremental "one UAV moved" update (replace); both give bit-identical fields (the serving
+//! power is a max, the total a fixed-point sum, see detail::fixed_gain).
 class RadioField {
 public:
     RadioField() = default;
@@ -661,6 +680,7 @@ public:
     RadioField(std::size_t cells, double eirp_mw) : eirp_mw_(eirp_mw) {
         serving_.assign(cells, 0.0);
         total_.assign(cells, 0.0);
+        total_q_.assign(cells, 0);
         server_.assign(cells, 0);
     }
 
@@ -673,18 +693,20 @@ public:
         const std::size_t n = maps_.size();
         for (std::size_t c = 0; c < serving_.size(); ++c) {
             double best = 0.0;
-            double sum = 0.0;
+            std::int64_t sum = 0;
             std::uint16_t who = 0;
             for (std::size_t i = 0; i < n; ++i) {
-                const double p = eirp_mw_ * static_cast<double>(maps_[i]->gain[c]);
-                sum += p;
+                const float g = maps_[i]->gain[c];
+                const double p = eirp_mw_ * static_cast<double>(g);
+                sum += detail::fixed_gain(g);
                 if (p > best) {
                     best = p;
                     who = static_cast<std::uint16_t>(i);
                 }
             }
             serving_[c] = best;
-            total_[c] = sum;
+            total_q_[c] = sum;
+            total_[c] = to_mw(sum);
             server_[c] = who;
         }
     }
@@ -697,10 +719,9 @@ public:
         const auto old = std::exchange(maps_[uav], std::move(map));
         const auto& fresh = *maps_[uav];
         for (std::size_t c = 0; c < serving_.size(); ++c) {
-            const double o = eirp_mw_ * static_cast<double>(old->gain[c]);
-            const double p = eirp_mw_ * static_cast<double>(fresh.gain[c]);
-            total_[c] += p - o;
-            update_server(c, uav, p);
+            total_q_[c] += detail::fixed_gain(fresh.gain[c]) - detail::fixed_gain(old->gain[c]);
+            total_[c] = to_mw(total_q_[c]);
+            update_server(c, uav, eirp_mw_ * static_cast<double>(fresh.gain[c]));
         }
     }
 
@@ -711,13 +732,14 @@ public:
                          std::vector<double>& serving,
                          std::vector<double>& total) const {
         WONDER_ASSERT(uav < maps_.size(), "UAV index within the field");
+        WONDER_ASSERT(map.gain.size() == serving_.size(), "gain map over these cells");
         serving.resize(serving_.size());
         total.resize(total_.size());
         const auto& old = *maps_[uav];
         for (std::size_t c = 0; c < serving_.size(); ++c) {
-            const double o = eirp_mw_ * static_cast<double>(old.gain[c]);
+            total[c] = to_mw(total_q_[c] + detail::fixed_gain(map.gain[c]) -
+                             detail::fixed_gain(old.gain[c]));
             const double p = eirp_mw_ * static_cast<double>(map.gain[c]);
-            total[c] = total_[c] + (p - o);
             if (server_[c] == uav) {
                 if (p > serving_[c]) {
                     serving[c] = p;
@@ -737,7 +759,7 @@ public:
     }
 
     //! Full recomputation into (serving, total) from any set of maps, without a RadioField:
-    //! the evaluator's path for plans that move several UAVs.
+    //! the evaluator's path for plans that move several UAVs. Same numbers as assign().
     static void compose(std::span<const GainMap* const> maps,
                         double eirp_mw,
                         std::vector<double>& serving,
@@ -745,13 +767,17 @@ public:
         const std::size_t cells = maps.empty() ? serving.size() : maps.front()->gain.size();
         serving.assign(cells, 0.0);
         total.assign(cells, 0.0);
-        for (const GainMap* m : maps) {
-            WONDER_ASSERT(m->gain.size() == cells, "gain maps over the same cells");
-            for (std::size_t c = 0; c < cells; ++c) {
-                const double p = eirp_mw * static_cast<double>(m->gain[c]);
-                total[c] += p;
-                serving[c] = std::max(serving[c], p);
+        for (std::size_t c = 0; c < cells; ++c) {
+            double best = 0.0;
+            std::int64_t sum = 0;
+            for (const GainMap* m : maps) {
+                WONDER_ASSERT(m->gain.size() == cells, "gain maps over the same cells");
+                const float g = m->gain[c];
+                best = std::max(best, eirp_mw * static_cast<double>(g));
+                sum += detail::fixed_gain(g);
             }
+            serving[c] = best;
+            total[c] = eirp_mw * static_cast<double>(sum) / detail::fixed_gain_scale;
         }
     }
 
@@ -769,6 +795,10 @@ public:
     [[nodiscard]] const GainMap& map(std::size_t i) const noexcept { return *maps_[i]; }
 
 private:
+    [[nodiscard]] double to_mw(std::int64_t q) const noexcept {
+        return eirp_mw_ * static_cast<double>(q) / detail::fixed_gain_scale;
+    }
+
     void update_server(std::size_t c, std::size_t uav, double p) {
         if (server_[c] == uav) {
             if (p > serving_[c]) {
@@ -796,6 +826,7 @@ private:
     std::vector<std::shared_ptr<const GainMap>> maps_;
     std::vector<double> serving_;
     std::vector<double> total_;
+    std::vector<std::int64_t> total_q_;
     std::vector<std::uint16_t> server_;
 };
 

@@ -150,6 +150,9 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     m.cells = n;
     m.raw[5] = connectivity;
     if (n == 0) {
+        // No cells: nothing is covered and the SINR average is the floor, not 0 dB.
+        m.mean_sinr_db = params.sinr_floor_db;
+        m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : 0.0;
         normalise(m, params);
         return m;
     }

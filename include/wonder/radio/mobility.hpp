@@ -325,10 +325,8 @@ struct CandidateSet {
     for (int r = 0; r <= h; ++r) {
         for (int dy = -r; dy <= r; ++dy) {
             const int rest = r - std::abs(dy);
-            for (const int dx : {-rest, rest}) {
-                if (rest == 0 && dx != -rest) {
-                    continue;
-                }
+            for (int side = 0; side < (rest == 0 ? 1 : 2); ++side) {
+                const int dx = side == 0 ? -rest : rest;
                 std::optional<Trajectory> chosen;
                 for (const bool x_first : {true, false}) {
                     const Trajectory tau = path(dx, dy, x_first);
