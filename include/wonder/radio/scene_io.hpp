@@ -12,8 +12,9 @@
 //! - GeoJSON coordinates are CRS84 longitude/latitude. They are projected to local metres with
 //!   a tangent-plane (local ENU) projection about the centre of the lon/lat bounding box of all
 //!   building vertices: x = N cos(phi0) (lon - lon0), y = M (lat - lat0), with N and M the
-//!   WGS84 prime-vertical and meridional radii of curvature at phi0 (error well below 1 cm over
-//!   a few kilometres, much less than a grid cell).
+//!   WGS84 prime-vertical and meridional radii of curvature at phi0. The error grows with the
+//!   square of the distance from the origin: about 0.2 m at 1 km north and east of it (at 50
+//!   degrees latitude), so it stays below a 2 m grid cell over a city window.
 //! - Building height: the `height` property (a number or a string such as "12", "12.5 m",
 //!   "40 ft"), else `building:levels` or `levels` times storey_height (3.0 m), else
 //!   default_height (10 m). Material: `building:material` if it names a known material, else
