@@ -16,11 +16,14 @@
 //! [15.5, 40) m, high-rise max(40.5, 40 + (max_height - 40) u^2) with u uniform (skewed toward
 //! the lower end, up to max_height = 150 m). The gaps around 15 m and 40 m keep every building
 //! clear of the material thresholds. Materials follow the paper's by-height rule
-//! (material_for_height). With the defaults a 700 m window holds ~250-400 buildings and ~10-20 % of
-//! them rise above a 70 m UAV, so both air-to-ground and air-to-air paths are blocked in the core.
+//! (material_for_height). Over the 62 split seeds the defaults give 152-192 buildings per
+//! window (43 % low-, 43 % mid-, 14 % high-rise; 6 % taller than a 70 m UAV) and 54 % service
+//! cells; at 70 m about 92 % of random air-to-ground and 31-41 % of random air-to-air paths
+//! cross a building (docs/radio-scenes.md).
 //!
-//! Randomness comes only from wonder::Rng streams derived per purpose from the seed, so a seed
-//! gives the same city on every platform and standard library.
+//! Randomness comes only from wonder::Rng streams derived per purpose from the seed (no <random>
+//! distributions, whose output differs between standard libraries), so a seed gives the same
+//! city everywhere; the only libm calls are std::exp and std::hypot in the high-rise chance.
 #ifndef WONDER_RADIO_CITY_GENERATOR_HPP
 #define WONDER_RADIO_CITY_GENERATOR_HPP
 
