@@ -191,3 +191,27 @@ TEST_CASE("PNG output round-trips and write errors name the path") {
     }
     std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("legend and scale bar") {
+    Image img(300, 200);
+    const auto size = draw_legend(img, 10, 10,
+                                  {{"UAV", colours::blue, LegendMark::disc},
+                                   {"A2A link", colours::cyan, LegendMark::line},
+                                   {"Building", colours::light_grey, LegendMark::square},
+                                   {"150 m backhaul", colours::orange, LegendMark::ring}});
+    CHECK(size[0] >= Image::text_width("150 m backhaul"));
+    CHECK(size[1] > 4 * Image::text_height());
+    CHECK(count(img, colours::blue) > 0);
+    CHECK(count(img, colours::cyan) > 0);
+    CHECK(count(img, colours::light_grey) == 49);  // a 7 x 7 square
+    CHECK(count(img, colours::orange) > 0);
+    CHECK(img.pixel(5, 5) == colours::white);  // nothing outside the box
+    Image bar(300, 100);
+    const Viewport vp{0, 0, 700, 700, 0, 0, 350, 350};
+    draw_scale_bar(bar, 20, 50, vp, 150, "150 m");
+    // 150 m at 0.5 px/m: the bar spans x = 20..95.
+    CHECK(bar.pixel(57, 50) == colours::black);
+    CHECK(bar.pixel(94, 50) == colours::black);
+    CHECK(bar.pixel(100, 50) == colours::white);
+    CHECK(count(bar, colours::black) > 150);
+}

@@ -556,6 +556,83 @@ inline double draw_colour_bar(Image& image,
     return std::max(w + 6.0 + widest, Image::text_width(label, text_scale));
 }
 
+//! How a legend entry shows its colour.
+enum class LegendMark {
+    square,  ///< a filled square (areas: buildings, coverage)
+    disc,    ///< a filled disc (points: UAVs, gateway)
+    line,    ///< a thick line (links)
+    ring,    ///< a circle outline (radii)
+};
+
+//! One row of a legend.
+struct LegendEntry {
+    std::string label;                     //!< text after the mark
+    Rgb colour = colours::black;           //!< the mark's colour
+    LegendMark mark = LegendMark::square;  //!< the mark's shape
+};
+
+//! Draws a legend box with its top-left corner at (x, y): one row per entry (mark, then label),
+//! on a white background with a black frame. Returns {width, height} of the box.
+inline std::array<double, 2> draw_legend(Image& image,
+                                         double x,
+                                         double y,
+                                         const std::vector<LegendEntry>& entries,
+                                         int text_scale = 1,
+                                         Rgb text = colours::black) {
+    const double glyph = Image::text_height(text_scale);
+    const double row = glyph + 6.0;
+    const double mark = glyph;
+    double widest = 0.0;
+    for (const auto& e : entries) {
+        widest = std::max(widest, Image::text_width(e.label, text_scale));
+    }
+    const double w = 6.0 + mark + 6.0 + widest + 6.0;
+    const double h = 4.0 + row * static_cast<double>(entries.size()) + 2.0;
+    image.fill_rect(x, y, x + w, y + h, colours::white);
+    image.draw_polygon({{x, y}, {x + w, y}, {x + w, y + h}, {x, y + h}}, text);
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+        const auto& e = entries[i];
+        const double top = y + 4.0 + row * static_cast<double>(i);
+        const double cx = x + 6.0 + 0.5 * mark;
+        const double cy = top + 0.5 * glyph;
+        switch (e.mark) {
+            case LegendMark::square:
+                image.fill_rect(x + 6.0, top, x + 6.0 + mark, top + glyph, e.colour);
+                break;
+            case LegendMark::disc:
+                image.fill_circle(cx, cy, 0.5 * mark, e.colour);
+                break;
+            case LegendMark::line:
+                image.draw_line(x + 6.0, cy, x + 6.0 + mark, cy, e.colour, 3.0);
+                break;
+            case LegendMark::ring:
+                image.draw_circle(cx, cy, 0.5 * mark - 1.0, e.colour, 2.0);
+                break;
+        }
+        image.draw_text(x + 6.0 + mark + 6.0, top, e.label, text, text_scale);
+    }
+    return {w, h};
+}
+
+//! Draws a horizontal scale bar of `metres` scene metres (converted through the viewport) with
+//! its left end at (x, y), end ticks and a label such as "150 m" centred above it.
+inline void draw_scale_bar(Image& image,
+                           double x,
+                           double y,
+                           const Viewport& viewport,
+                           double metres,
+                           std::string_view label,
+                           int text_scale = 1,
+                           Rgb colour = colours::black) {
+    const double length = metres * viewport.scale();
+    image.draw_line(x, y, x + length, y, colour, 2.0);
+    image.draw_line(x, y - 4.0, x, y + 4.0, colour, 2.0);
+    image.draw_line(x + length, y - 4.0, x + length, y + 4.0, colour, 2.0);
+    const double tw = Image::text_width(label, text_scale);
+    image.draw_text(x + 0.5 * (length - tw), y - 6.0 - Image::text_height(text_scale), label,
+                    colour, text_scale);
+}
+
 }  // namespace wonder::radio
 
 #endif  // WONDER_RADIO_IMAGE_HPP
