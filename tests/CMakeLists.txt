@@ -38,9 +38,12 @@ if(static_sources)
   target_link_libraries(wonder_test_static PRIVATE wonder::wonder wonder_project_settings)
 endif()
 
-foreach(dir core negotiation reference diagnostics examples)
+foreach(dir core negotiation reference diagnostics)
   wonder_test_suite(${dir} ODR odr.cpp)
 endforeach()
+# tests/examples include the examples' model headers; the DCOP one needs yaml-cpp.
+find_package(yaml-cpp CONFIG REQUIRED)
+wonder_test_suite(examples LIBS yaml-cpp ODR odr.cpp)
 if(TARGET wonder::radio)
   wonder_test_suite(radio LIBS wonder::radio ODR odr.cpp)
 endif()

@@ -21,6 +21,11 @@
 #include <wonder/core/proposal_buffer.hpp>
 #include <wonder/core/rng.hpp>
 #include <wonder/core/trajectory_codec.hpp>
+#include <wonder/diagnostics/composition_gap.hpp>
+#include <wonder/diagnostics/counterfactual.hpp>
+#include <wonder/diagnostics/payload.hpp>
+#include <wonder/diagnostics/recall.hpp>
+#include <wonder/diagnostics/sequential.hpp>
 #include <wonder/error.hpp>
 #include <wonder/negotiation/agent.hpp>
 #include <wonder/negotiation/codec.hpp>

@@ -2,13 +2,11 @@
 // loader's errors, and the acceptance of issue 2 on coloring_12_4.yaml — never below the
 // optimum 140 (itself checked by exhaustive search), never a cost increase from one negotiation
 // round to the next with the greedy policy and keep_base, and 1-optimal at the fixed point.
-#include <doctest/doctest.h>
-
-#if defined(WONDER_HAVE_YAML_CPP)
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <wonder/core/rng.hpp>
 #include <wonder/error.hpp>
@@ -256,5 +254,3 @@ TEST_CASE("coloring_12_4 with K_dep = 0: same-round commits in adjacent subgraph
     CHECK(increases > 0);
     CHECK(result.final_cost >= 140.0);
 }
-
-#endif  // WONDER_HAVE_YAML_CPP
