@@ -205,6 +205,14 @@ TEST_CASE("GeoJSON: projection, height fallbacks, skipped features, holes") {
     CHECK(loaded.scene.grid.nx == 350);
     CHECK(loaded.scene.grid.service_count() < loaded.scene.grid.cell_count());
     CHECK(loaded.scene.height_at(box[0] + 1, box[1] + 1) == doctest::Approx(12));
+
+    // Only the first polygon carries a building tag.
+    CHECK(r.untagged_polygons == 6);
+    LoadOptions only;
+    only.buildings_only = true;
+    const LoadedScene tagged = load_geojson_text(text, "inline.geojson", only);
+    CHECK(tagged.report.buildings == 1);
+    CHECK(tagged.report.skipped_features == 2 + 6);
 }
 
 TEST_CASE("GeoJSON: malformed input is refused with the file and the problem") {
