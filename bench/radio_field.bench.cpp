@@ -1,0 +1,235 @@
+// Timings of the radio field on the default scene (procedural city seed 0, 350 x 350 cells),
+// each next to its naive baseline in the same run:
+// - LoS map of all 122 500 cells: one rtcOccluded1 per cell vs 4 x 4 rtcOccluded16 packets, on
+//   1 and 2 threads;
+// - reflection legs: Embree's rtcOccluded1M stream vs coherent 16-ray packets;
+// - one gain map: direct + ground only, with first-order wall reflections, and the naive image
+//   method (every face against every cell);
+// - ten gain maps to the seven metrics: full recomputation vs the incremental one-UAV update;
+// - the gain-map cache: hit vs miss.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include <wonder/core/rng.hpp>
+#include <wonder/radio/a2g_field.hpp>
+#include <wonder/radio/city_generator.hpp>
+#include <wonder/radio/metrics.hpp>
+#include <wonder/radio/mobility.hpp>
+
+namespace {
+
+using namespace wonder;
+using namespace wonder::radio;
+
+struct World {
+    World()
+        : scene(generate_city(0)),
+          tracer(scene.mesh),
+          one(1),
+          two(2),
+          cells(scene.grid, scene.ground_z),
+          builder(scene, tracer, cells, two),
+          lattice(scene) {
+        Rng rng(derive_seed(0, 0xBE));
+        while (points.size() < 11) {
+            const LatticePoint p{static_cast<std::int32_t>(rng.below(lattice.nx())),
+                                 static_cast<std::int32_t>(rng.below(lattice.ny()))};
+            if (lattice.feasible(p)) {
+                points.push_back(p);
+            }
+        }
+        for (std::size_t i = 0; i < 10; ++i) {
+            maps.push_back(
+                std::make_shared<const GainMap>(builder.build(lattice.position(points[i]))));
+        }
+        spare = std::make_shared<const GainMap>(builder.build(lattice.position(points[10])));
+        metric_params.noise_mw = builder.params().noise_mw();
+        field = RadioField(cells.size(), builder.params().eirp_mw());
+        field.assign(maps);
+    }
+    Scene scene;
+    EmbreeScene tracer;
+    ThreadPool one;
+    ThreadPool two;
+    ServiceCells cells;
+    GainMapBuilder builder;
+    Lattice lattice;
+    std::vector<LatticePoint> points;
+    std::vector<std::shared_ptr<const GainMap>> maps;
+    std::shared_ptr<const GainMap> spare;
+    MetricParams metric_params;
+    RadioField field;
+};
+
+World& world() {
+    static World w;
+    return w;
+}
+
+const Vec3 tx{350.0, 350.0, 70.0};
+
+void los_map(benchmark::State& state, LosMode mode) {
+    World& w = world();
+    ThreadPool& pool = state.range(0) == 1 ? w.one : w.two;
+    std::vector<std::uint8_t> visible(w.scene.grid.cell_count());
+    for (auto _ : state) {
+        w.tracer.los_map(tx, w.scene.grid, 1.5, {}, visible, pool, mode);
+        benchmark::DoNotOptimize(visible.data());
+    }
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(visible.size()));
+}
+void BM_LosMap_SingleRays(benchmark::State& s) {
+    los_map(s, LosMode::single);
+}
+void BM_LosMap_Packets16(benchmark::State& s) {
+    los_map(s, LosMode::packet16);
+}
+BENCHMARK(BM_LosMap_SingleRays)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LosMap_Packets16)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Segments from a wall-like row of points to neighbouring receivers, as reflection legs are.
+std::vector<Segment> leg_list() {
+    std::vector<Segment> legs;
+    for (int y = 0; y < 350; ++y) {
+        for (int x = 0; x < 350; x += 2) {
+            legs.push_back({{300.0, 2.0 * y, 20.0}, {2.0 * x + 1.0, 2.0 * y + 1.0, 1.5}});
+        }
+    }
+    return legs;
+}
+void BM_Legs_Stream1M(benchmark::State& state) {
+    World& w = world();
+    const auto legs = leg_list();
+    std::vector<std::uint8_t> blocked(legs.size());
+    std::vector<RTCRay> scratch;
+    for (auto _ : state) {
+        w.tracer.occluded_stream(legs, blocked, scratch);
+        benchmark::DoNotOptimize(blocked.data());
+    }
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(legs.size()));
+}
+void BM_Legs_Packets16(benchmark::State& state) {
+    World& w = world();
+    const auto legs = leg_list();
+    std::vector<std::uint8_t> blocked(legs.size());
+    for (auto _ : state) {
+        w.tracer.occluded_many(legs, blocked);
+        benchmark::DoNotOptimize(blocked.data());
+    }
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(legs.size()));
+}
+BENCHMARK(BM_Legs_Stream1M)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Legs_Packets16)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void gain_map(benchmark::State& state, bool walls) {
+    World& w = world();
+    A2gParams p;
+    p.wall_reflections = walls;
+    const GainMapBuilder b(w.scene, w.tracer, w.cells, state.range(0) == 1 ? w.one : w.two, p);
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(b.build(tx).gain.data());
+    }
+}
+void BM_GainMap_DirectGround(benchmark::State& s) {
+    gain_map(s, false);
+}
+void BM_GainMap_WithReflections(benchmark::State& s) {
+    gain_map(s, true);
+}
+BENCHMARK(BM_GainMap_DirectGround)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GainMap_WithReflections)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The naive image method: every reflecting face against every service cell, single rays.
+void BM_GainMap_NaiveImageMethod(benchmark::State& state) {
+    World& w = world();
+    const double rx_z = w.cells.receiver_z();
+    for (auto _ : state) {
+        std::vector<double> gain(w.cells.size(), 0.0);
+        radio::detail::ImageFace face;
+        for (std::size_t t = 0; t < w.scene.mesh.size(); ++t) {
+            if (!radio::detail::prepare_face(w.scene.mesh, t, tx, rx_z, face)) {
+                continue;
+            }
+            for (std::size_t k = 0; k < w.cells.size(); ++k) {
+                const Vec3 rx = w.cells.receiver(k);
+                const Vec3 d = rx - face.image;
+                const double denom = dot(face.normal, d);
+                const double s = (face.offset - dot(face.normal, face.image)) / denom;
+                if (!(s > 0.0 && s < 1.0)) {
+                    continue;
+                }
+                const Vec3 p = face.image + d * s;
+                if (!radio::detail::in_triangle(face.corners, face.normal, p) ||
+                    w.tracer.occluded({tx, p}) || w.tracer.occluded({p, rx})) {
+                    continue;
+                }
+                gain[k] += face.gamma2 * free_space_gain(norm(d), 3.5e9);
+            }
+        }
+        benchmark::DoNotOptimize(gain.data());
+    }
+}
+BENCHMARK(BM_GainMap_NaiveImageMethod)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+void BM_Field_FullRecompute(benchmark::State& state) {
+    World& w = world();
+    std::vector<const GainMap*> maps;
+    for (const auto& m : w.maps) {
+        maps.push_back(m.get());
+    }
+    maps[3] = w.spare.get();
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        RadioField::compose(maps, w.builder.params().eirp_mw(), serving, total);
+        benchmark::DoNotOptimize(compute_metrics(serving, total, 1.0, w.metric_params, scratch));
+    }
+}
+void BM_Field_IncrementalOneMoved(benchmark::State& state) {
+    World& w = world();
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        w.field.preview_replace(3, *w.spare, serving, total);
+        benchmark::DoNotOptimize(compute_metrics(serving, total, 1.0, w.metric_params, scratch));
+    }
+}
+void BM_Field_MetricsOnly(benchmark::State& state) {
+    World& w = world();
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(
+            compute_metrics(w.field.serving(), w.field.total(), 1.0, w.metric_params, scratch));
+    }
+}
+BENCHMARK(BM_Field_FullRecompute)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_IncrementalOneMoved)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_MetricsOnly)->Unit(benchmark::kMillisecond);
+
+void BM_Cache_Hit(benchmark::State& state) {
+    World& w = world();
+    GainMapCache cache(w.builder, std::size_t{64} << 20U, w.lattice.origin_x(),
+                       w.lattice.origin_y());
+    const Vec3 p = w.lattice.position(w.points[0]);
+    (void)cache.get(p);
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(cache.get(p).get());
+    }
+}
+void BM_Cache_Miss(benchmark::State& state) {
+    World& w = world();
+    GainMapCache cache(w.builder, 1, w.lattice.origin_x(), w.lattice.origin_y());
+    std::size_t k = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(cache.get(w.lattice.position(w.points[k++ % 2])).get());
+    }
+}
+BENCHMARK(BM_Cache_Hit);
+BENCHMARK(BM_Cache_Miss)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
