@@ -33,6 +33,18 @@ enum class NegotiationStatus {
     return "?";
 }
 
+//! The status rule: all_committed when no agent is left active, ended when every active agent's
+//! subgraph elected End in one of the rounds that ran, round_limit otherwise.
+[[nodiscard]] constexpr NegotiationStatus negotiation_status(bool any_active,
+                                                             bool all_active_ended,
+                                                             std::size_t rounds_run) noexcept {
+    if (!any_active) {
+        return NegotiationStatus::all_committed;
+    }
+    return all_active_ended && rounds_run > 0 ? NegotiationStatus::ended
+                                              : NegotiationStatus::round_limit;
+}
+
 //! Where an agent's entry in the final plan came from.
 enum class PlanSource : std::uint8_t {
     committed,   ///< elected and committed in some round

@@ -195,13 +195,7 @@ private:
             }
             result.source[agent.id().index()] = source;
         }
-        if (!any_active) {
-            result.status = NegotiationStatus::all_committed;
-        } else if (all_active_ended && result.rounds_run > 0) {
-            result.status = NegotiationStatus::ended;
-        } else {
-            result.status = NegotiationStatus::round_limit;
-        }
+        result.status = negotiation_status(any_active, all_active_ended, result.rounds_run);
         observer.on_finish(result);
     }
 
