@@ -281,6 +281,23 @@ TEST_CASE("GeoJSON: the Brussels export (58 polygons, 11 points)") {
     CHECK(r.origin_lon_lat[0] == doctest::Approx(4.35).epsilon(0.001));
     CHECK(r.origin_lon_lat[1] == doctest::Approx(50.84).epsilon(0.001));
     CHECK(r.service_cells < loaded.scene.grid.cell_count());
+    // Every roof triangulation (concave OSM rings, one courtyard) covers exactly its footprint.
+    for (const auto& b : loaded.scene.buildings) {
+        CAPTURE(b.name);
+        const TriangleMesh m = extrude_buildings({b});
+        double roof = 0.0;
+        for (std::size_t t = 0; t < m.size(); ++t) {
+            const auto c = m.corners(t);
+            if (m.normal(t).z > 0.5) {
+                roof += 0.5 * cross(c[1] - c[0], c[2] - c[0]).z;
+            }
+        }
+        double area = signed_area(b.footprint);
+        for (const auto& h : b.holes) {
+            area += signed_area(h);  // holes are clockwise: negative area
+        }
+        CHECK(roof == doctest::Approx(area).epsilon(1e-5));
+    }
 }
 
 TEST_CASE("PLY: ASCII and binary boxes, ground recognised geometrically") {
