@@ -895,7 +895,7 @@ inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
     return parts;
 }
 
-//! Rebases every part's unused shared vertices away (OBJ parts share the global list).
+//! Drops the vertices a part does not use (OBJ parts start with the file's whole vertex list).
 inline void compact_part(MeshPart& part) {
     std::vector<std::uint32_t> remap(part.mesh.vertices.size(),
                                      std::numeric_limits<std::uint32_t>::max());
@@ -945,7 +945,7 @@ inline std::size_t line_of(std::string_view text, std::ptrdiff_t offset) {
                    std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
 }
 
-//! Column-major-free 4x4 affine transform (row-major, applied as M * [x y z 1]).
+//! A 4x4 affine transform, row-major, applied to column vectors as M * [x y z 1].
 using Affine = std::array<double, 16>;
 
 inline Affine affine_identity() {
