@@ -177,6 +177,29 @@ TEST_CASE("gain maps do not depend on the thread count") {
     CHECK(a.build(tx).gain == b.build(tx).gain);
 }
 
+TEST_CASE("back-face culling on extruded scenes changes nothing") {
+    const Scene scene = small_city(13);
+    REQUIRE(scene.has_footprints());
+    const EmbreeScene tracer(scene.mesh);
+    const ServiceCells cells(scene.grid, scene.ground_z);
+    ThreadPool pool(2);
+    A2gParams p;
+    const GainMapBuilder culled(scene, tracer, cells, pool, p);
+    p.cull_back_faces = false;
+    const GainMapBuilder full(scene, tracer, cells, pool, p);
+    for (const Vec3 tx : {Vec3{105.0, 95.0, 70.0}, Vec3{15.0, 200.0, 70.0}}) {
+        const auto a = culled.build(tx).gain;
+        const auto b = full.build(tx).gain;
+        REQUIRE(a.size() == b.size());
+        double worst = 0.0;
+        for (std::size_t k = 0; k < a.size(); ++k) {
+            worst = std::max(worst,
+                             std::abs(double(a[k]) - double(b[k])) / std::max(double(b[k]), 1e-30));
+        }
+        CHECK(worst < 1e-6);
+    }
+}
+
 TEST_CASE("bad transmitter positions throw") {
     Rig rig(square_scene({}));
     const GainMapBuilder builder(rig.scene, rig.tracer, rig.cells, rig.pool);

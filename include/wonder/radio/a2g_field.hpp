@@ -75,6 +75,11 @@ struct A2gParams {
     bool wall_reflections = true;   //!< first-order specular reflections off building faces
     bool ground_reflection = true;  //!< specular reflection off the ground plane
     double ground_reflection_coefficient = reflection_coefficient(Material::ground);
+    //! Skip faces whose outward normal points away from the UAV when the mesh is known to be
+    //! closed and outward-facing (scenes extruded from footprints). Exact: the leg UAV -> such a
+    //! face arrives from inside the solid, so it always crosses another face first. Loaded
+    //! meshes, whose winding is not guaranteed, are never culled.
+    bool cull_back_faces = true;
 
     //! Receiver noise power sigma^2 in mW: thermal noise over B plus the noise figure.
     [[nodiscard]] double noise_mw() const noexcept {
@@ -199,9 +204,13 @@ inline std::size_t clip_z(const std::array<Vec3, 6>& in,
 
 //! Prepares face t for transmitter tx, or returns false when it cannot reflect towards any
 //! receiver at height rx_z (horizontal, ground material, transmitter in its plane, image below
-//! the receivers).
-inline bool prepare_face(
-    const TriangleMesh& mesh, std::size_t t, Vec3 tx, double rx_z, ImageFace& face) noexcept {
+//! the receivers, or - with cull_back_faces - the transmitter behind an outward-facing face).
+inline bool prepare_face(const TriangleMesh& mesh,
+                         std::size_t t,
+                         Vec3 tx,
+                         double rx_z,
+                         ImageFace& face,
+                         bool cull_back_faces = false) noexcept {
     if (mesh.triangle_material[t] == Material::ground) {
         return false;  // the ground is modelled analytically
     }
@@ -212,7 +221,7 @@ inline bool prepare_face(
     }
     const double offset = dot(n, c[0]);
     const double dist = dot(n, tx) - offset;
-    if (std::abs(dist) < 1e-6) {
+    if (std::abs(dist) < 1e-6 || (cull_back_faces && dist < 0.0)) {
         return false;
     }
     const Vec3 image = tx - n * (2.0 * dist);
@@ -281,18 +290,82 @@ inline bool in_triangle(const std::array<Vec3, 3>& c, Vec3 n, Vec3 p) noexcept {
     return a0 >= tol * area && a1 >= tol * area && a2 >= tol * area;
 }
 
-//! One reflection candidate: the band slot of its receiver and its gain if both legs clear.
-struct ReflectionCandidate {
-    std::size_t slot;
-    double gain;
-};
+//! The two occlusion legs of reflection candidates, traced as 16-ray packets in a two-stage
+//! pipeline: first legs (UAV -> reflection point) fill a packet; the survivors' second legs
+//! (point -> receiver) fill the next; clear candidates add their gain to the band's
+//! accumulator. Candidates keep their order through both stages, so the sums do not depend on
+//! packet boundaries. Most candidates fail the first leg, so few second legs are traced.
+class LegPipeline {
+public:
+    LegPipeline(const EmbreeScene& tracer, std::vector<double>& acc) noexcept
+        : tracer_(&tracer), acc_(&acc) {}
+    LegPipeline(const LegPipeline&) = delete;
+    LegPipeline& operator=(const LegPipeline&) = delete;
+    ~LegPipeline() { finish(); }
 
-//! Reusable buffers of the reflection pass.
-struct ReflectionScratch {
-    std::vector<ReflectionCandidate> candidates;
-    std::vector<Segment> legs;
-    std::vector<Segment> second;
-    std::vector<std::uint8_t> blocked;
+    //! Queues one candidate.
+    void push(Vec3 tx, Vec3 p, Vec3 rx, std::size_t slot, double gain) noexcept {
+        first_[n1_] = {tx, p};
+        pending_[n1_] = {p, rx};
+        slot1_[n1_] = slot;
+        gain1_[n1_] = gain;
+        if (++n1_ == 16) {
+            flush_first();
+        }
+    }
+    //! Traces everything still queued.
+    void finish() noexcept {
+        flush_first();
+        flush_second();
+    }
+
+private:
+    static constexpr std::array<std::uint8_t, 16> all_on{1, 1, 1, 1, 1, 1, 1, 1,
+                                                         1, 1, 1, 1, 1, 1, 1, 1};
+    void flush_first() noexcept {
+        if (n1_ == 0) {
+            return;
+        }
+        tracer_->occluded16(std::span(first_.data(), n1_), all_on, blocked1_);
+        for (std::size_t k = 0; k < n1_; ++k) {
+            if (blocked1_[k] == 0) {
+                second_[n2_] = pending_[k];
+                slot2_[n2_] = slot1_[k];
+                gain2_[n2_] = gain1_[k];
+                if (++n2_ == 16) {
+                    flush_second();
+                }
+            }
+        }
+        n1_ = 0;
+    }
+    void flush_second() noexcept {
+        if (n2_ == 0) {
+            return;
+        }
+        tracer_->occluded16(std::span(second_.data(), n2_), all_on, blocked2_);
+        for (std::size_t k = 0; k < n2_; ++k) {
+            if (blocked2_[k] == 0) {
+                (*acc_)[slot2_[k]] += gain2_[k];
+            }
+        }
+        n2_ = 0;
+    }
+
+    const EmbreeScene* tracer_;
+    std::vector<double>* acc_;
+    std::array<Segment, 16> first_{};
+    std::array<Segment, 16> pending_{};
+    std::array<std::size_t, 16> slot1_{};
+    std::array<double, 16> gain1_{};
+    std::size_t n1_ = 0;
+    std::array<Segment, 16> second_{};
+    std::array<std::size_t, 16> slot2_{};
+    std::array<double, 16> gain2_{};
+    std::size_t n2_ = 0;
+    // Separate flags per stage: flushing the second stage happens while the first's are read.
+    std::array<std::uint8_t, 16> blocked1_{};
+    std::array<std::uint8_t, 16> blocked2_{};
 };
 
 }  // namespace detail
@@ -308,7 +381,12 @@ public:
                    const ServiceCells& cells,
                    ThreadPool& pool,
                    A2gParams params = {})
-        : scene_(&scene), tracer_(&tracer), cells_(&cells), pool_(&pool), params_(params) {
+        : scene_(&scene),
+          tracer_(&tracer),
+          cells_(&cells),
+          pool_(&pool),
+          params_(params),
+          cull_(params.cull_back_faces && scene.has_footprints()) {
         params_.validate();
         WONDER_ASSERT(&cells.grid() == &scene.grid, "service cells of this scene's grid");
     }
@@ -339,7 +417,7 @@ public:
         if (params_.wall_reflections) {
             detail::ImageFace face;
             for (std::size_t t = 0; t < scene_->mesh.size(); ++t) {
-                if (detail::prepare_face(scene_->mesh, t, tx, rx_z, face)) {
+                if (detail::prepare_face(scene_->mesh, t, tx, rx_z, face, cull_)) {
                     faces.push_back(face);
                 }
             }
@@ -452,19 +530,13 @@ private:
                      const Slot& slot) const {
         const ServiceGrid& grid = scene_->grid;
         const double rx_z = cells_->receiver_z();
-        const double f = params_.frequency_hz;
-        // Per-thread buffers, reused across bands and maps: reallocating them per band cost
-        // more than the rays.
-        thread_local detail::ReflectionScratch scratch;
-        auto& candidates = scratch.candidates;
-        auto& legs = scratch.legs;
-        auto& second = scratch.second;
-        auto& blocked = scratch.blocked;
+        // Friis over the unfolded path without a square root: (lambda / 4 pi)^2 / |d|^2.
+        const double lambda = speed_of_light / params_.frequency_hz;
+        const double friis_k =
+            (lambda / (4.0 * std::numbers::pi)) * (lambda / (4.0 * std::numbers::pi));
+        detail::LegPipeline legs(*tracer_, acc);
         for (std::size_t iy = y0; iy < y1; ++iy) {
             const double y = grid.origin_y + (static_cast<double>(iy) + 0.5) * grid.cell;
-            candidates.clear();
-            legs.clear();
-            second.clear();
             for (const auto& face : faces) {
                 if (y < face.lit_min_y || y > face.lit_max_y) {
                     continue;
@@ -482,6 +554,7 @@ private:
                 const auto ix0 = static_cast<std::size_t>(std::max(0.0, first));
                 const auto ix1 =
                     static_cast<std::size_t>(std::min(static_cast<double>(grid.nx) - 1.0, last));
+                const double plane = face.offset - dot(face.normal, face.image);
                 for (std::size_t ix = ix0; ix <= ix1; ++ix) {
                     if (!grid.is_service(ix, iy)) {
                         continue;
@@ -493,43 +566,18 @@ private:
                     if (std::abs(denom) < 1e-12) {
                         continue;
                     }
-                    const double s = (face.offset - dot(face.normal, face.image)) / denom;
+                    const double s = plane / denom;
                     if (!(s > 0.0 && s < 1.0)) {
                         continue;
                     }
+                    // The span is the exact projection of the clipped triangle, so p lies in the
+                    // triangle up to rounding on its edges; no separate inside test is needed.
                     const Vec3 p = face.image + d * s;
-                    if (!detail::in_triangle(face.corners, face.normal, p)) {
-                        continue;
-                    }
-                    candidates.push_back({slot(ix, iy), face.gamma2 * free_space_gain(norm(d), f)});
-                    legs.push_back({tx, p});
-                    second.push_back({p, rx});
-                }
-            }
-            if (candidates.empty()) {
-                continue;
-            }
-            // Two passes: most candidates fail on the first leg (the UAV cannot see that part
-            // of the face), so the second leg is traced only for the survivors.
-            blocked.resize(legs.size());
-            tracer_->occluded_many(legs, blocked);
-            std::size_t kept = 0;
-            for (std::size_t c = 0; c < candidates.size(); ++c) {
-                if (blocked[c] == 0) {
-                    candidates[kept] = candidates[c];
-                    legs[kept] = second[c];
-                    ++kept;
-                }
-            }
-            candidates.resize(kept);
-            legs.resize(kept);
-            tracer_->occluded_many(legs, blocked);
-            for (std::size_t c = 0; c < kept; ++c) {
-                if (blocked[c] == 0) {
-                    acc[candidates[c].slot] += candidates[c].gain;
+                    legs.push(tx, p, rx, slot(ix, iy), face.gamma2 * friis_k / dot(d, d));
                 }
             }
         }
+        legs.finish();
     }
 
     const Scene* scene_;
@@ -537,6 +585,7 @@ private:
     const ServiceCells* cells_;
     ThreadPool* pool_;
     A2gParams params_;
+    bool cull_;
 };
 
 // ---- Cache ----------------------------------------------------------------------------------
