@@ -277,10 +277,66 @@ nlohmann::json metrics_json(const Metrics& m) {
     return j;
 }
 
+// The radio-greedy spread of the study: every step, each UAV in turn takes the action that
+// maximises J with the connectivity term removed (w_6 mu_6 subtracted), i.e. coverage-greedy
+// and blind to links. Evaluated on an 8 m grid to keep six 45-step episodes to seconds.
+std::pair<double, std::vector<LatticePoint>> radio_greedy(std::uint64_t seed,
+                                                          const std::vector<LatticePoint>& start,
+                                                          const Options& o) {
+    CityParams coarse;
+    coarse.cell = 8.0;
+    RadioEnvironmentParams params;
+    params.threads = o.threads;
+    params.a2a.margin_db = o.margin_db;
+    params.mobility.horizon = 1;
+    RadioEnvironment env(generate_city(seed, coarse), params);
+    env.set_positions(start);
+    const double w6 = env.params().metrics.weights[5];
+    double min_c = env.network().connectivity;
+    for (int t = 0; t < 45; ++t) {
+        for (std::size_t i = 0; i < env.agent_count(); ++i) {
+            const AgentId id = agent_at(i);
+            const auto& ends = env.endpoints(id);
+            JointPlan best(env.agent_count());
+            double best_score = -std::numeric_limits<double>::infinity();
+            for (std::size_t k = 0; k < ends.size(); ++k) {
+                const auto pos = env.positions();
+                if (k != 0 && std::find(pos.begin(), pos.end(), ends[k]) != pos.end()) {
+                    continue;  // no two UAVs on one point
+                }
+                const JointPlan plan = JointPlan(env.agent_count())
+                                           .with(id, CandidateIndex{static_cast<std::uint32_t>(k)});
+                const PlanValue v = env.evaluate(plan);
+                const double score = v.score - w6 * v.metrics[5];
+                if (score > best_score + 1e-12) {
+                    best_score = score;
+                    best = plan;
+                }
+            }
+            env.execute(best);
+        }
+        min_c = std::min(min_c, env.network().connectivity);
+    }
+    return {min_c, {env.positions().begin(), env.positions().end()}};
+}
+
+// Mean horizontal distance of the swarm from the gateway, metres.
+double spread(const Lattice& lattice, const std::vector<LatticePoint>& swarm, Point2 gw) {
+    double sum = 0.0;
+    for (const auto& p : swarm) {
+        const auto q = lattice.xy(p);
+        sum += std::hypot(q[0] - gw[0], q[1] - gw[1]);
+    }
+    return swarm.empty() ? 0.0 : sum / static_cast<double>(swarm.size());
+}
+
 int run_study(const Options& o) {
     nlohmann::json out = nlohmann::json::array();
-    std::printf("seed  flocking min C  link-blind min C  (45 steps, 10 UAVs, margin %.0f dB)\n",
-                o.margin_db);
+    std::printf("45 steps, %zu UAVs from the seeded cluster, A2A margin %.0f dB; minimum C\n",
+                o.uavs, o.margin_db);
+    std::printf(
+        "seed | flocking: min C, spread | link-blind: min C, spread | radio-greedy: min C, "
+        "spread  (spread = final mean distance to the gateway, m)\n");
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
         const Scene scene = generate_city(seed);
         const EmbreeScene tracer(scene.mesh);
@@ -300,8 +356,20 @@ int run_study(const Options& o) {
             ca = std::min(ca, flock.connectivity(a[t]));
             cb = std::min(cb, flock.connectivity(b[t]));
         }
-        std::printf("%4llu  %14.2f  %16.2f\n", static_cast<unsigned long long>(seed), ca, cb);
-        out.push_back({{"seed", seed}, {"flocking_min_C", ca}, {"link_blind_min_C", cb}});
+        const auto [cg, greedy_end] = radio_greedy(seed, start, o);
+        const double sa = spread(lattice, a.back(), scene.gateway);
+        const double sb = spread(lattice, b.back(), scene.gateway);
+        const double sg = spread(lattice, greedy_end, scene.gateway);
+        std::printf("%4llu | %.2f %5.0f | %.2f %5.0f | %.2f %5.0f\n",
+                    static_cast<unsigned long long>(seed), ca, sa, cb, sb, cg, sg);
+        std::fflush(stdout);
+        out.push_back({{"seed", seed},
+                       {"flocking_min_C", ca},
+                       {"link_blind_min_C", cb},
+                       {"radio_greedy_min_C", cg},
+                       {"flocking_spread_m", sa},
+                       {"link_blind_spread_m", sb},
+                       {"radio_greedy_spread_m", sg}});
     }
     std::ofstream(o.json) << out.dump(2) << "\n";
     return 0;
