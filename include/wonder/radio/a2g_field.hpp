@@ -672,9 +672,13 @@ public:
 
     //! True when p's map is held.
     [[nodiscard]] bool contains(Vec3 p) const { return index_.contains(key(p)); }
+    //! Lookups answered from the cache.
     [[nodiscard]] std::size_t hits() const noexcept { return hits_; }
+    //! Lookups that built a map.
     [[nodiscard]] std::size_t misses() const noexcept { return misses_; }
+    //! Maps held.
     [[nodiscard]] std::size_t size() const noexcept { return order_.size(); }
+    //! Bytes held by the maps.
     [[nodiscard]] std::size_t bytes() const noexcept { return bytes_; }
     //! Drops every map.
     void clear() {

@@ -55,7 +55,8 @@ struct RadioEnvironmentParams {
     std::size_t threads = 0;                            //!< 0 = hardware concurrency
 };
 
-//! The simulator as a negotiation environment and exact plan evaluator (file comment).
+//! The simulator as a negotiation environment and exact plan evaluator (file comment). Not
+//! thread-safe: evaluate() updates caches; give each thread its own environment.
 class RadioEnvironment {
 public:
     using Trajectory = radio::Trajectory;
@@ -253,14 +254,23 @@ public:
     [[nodiscard]] const std::vector<LatticePoint>& endpoints(AgentId i) const {
         return candidates_.at(i.index()).endpoints;
     }
+    //! The scene (owned).
     [[nodiscard]] const Scene& scene() const noexcept { return scene_; }
+    //! The parameters in use (metrics' noise and bandwidth taken from the A2G parameters).
     [[nodiscard]] const RadioEnvironmentParams& params() const noexcept { return params_; }
+    //! The flight lattice.
     [[nodiscard]] const Lattice& lattice() const noexcept { return *lattice_; }
+    //! The Embree scene of the building mesh.
     [[nodiscard]] const EmbreeScene& tracer() const noexcept { return *tracer_; }
+    //! The service cells every field array is indexed by.
     [[nodiscard]] const ServiceCells& cells() const noexcept { return *cells_; }
+    //! The gain-map builder.
     [[nodiscard]] const GainMapBuilder& builder() const noexcept { return *builder_; }
+    //! The gain-map cache (hit and miss counts, bytes held).
     [[nodiscard]] GainMapCache& cache() noexcept { return *cache_; }
+    //! The A2A link-budget cache.
     [[nodiscard]] LinkCache& links() noexcept { return *links_; }
+    //! The ray-tracing thread pool.
     [[nodiscard]] ThreadPool& pool() noexcept { return *pool_; }
 
 private:
