@@ -1,0 +1,34 @@
+# The wonder command-line program: run, eval, gap, payload, scene.
+add_executable(wonder_cli main.cpp)
+set_target_properties(wonder_cli PROPERTIES OUTPUT_NAME wonder)
+add_executable(wonder::cli ALIAS wonder_cli)
+target_link_libraries(wonder_cli PRIVATE CLI11::CLI11 wonder::radio wonder_project_settings)
+install(TARGETS wonder_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Bad input must give a message naming the problem and a non-zero exit, never a crash.
+if(WONDER_BUILD_TESTS)
+  set(wonder_cli_bad_input
+    "unknown_method|run --method no-such-method --no-png -q|unknown method 'no-such-method'"
+    "missing_scene|run --scene /nonexistent/city.geojson --no-png -q|scene file '/nonexistent/city.geojson' does not exist"
+    "negative_steps|run --steps -5 --no-png -q|--steps must be between 0 and 100000 \\(got -5\\)"
+    "unknown_flag|run --no-such-flag|The following argument was not expected: --no-such-flag"
+    "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
+    "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty")
+  foreach(entry IN LISTS wonder_cli_bad_input)
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 name)
+    list(GET parts 1 args)
+    list(GET parts 2 message)
+    separate_arguments(args UNIX_COMMAND "${args}")
+    # The message check and the exit code are two tests: ctest cannot ask for both at once.
+    add_test(NAME cli/bad_input/${name} COMMAND wonder_cli ${args})
+    set_tests_properties(cli/bad_input/${name} PROPERTIES WILL_FAIL TRUE TIMEOUT 60)
+    add_test(NAME cli/bad_input/${name}_message COMMAND wonder_cli ${args})
+    set_tests_properties(cli/bad_input/${name}_message PROPERTIES
+      PASS_REGULAR_EXPRESSION "${message}" TIMEOUT 60)
+  endforeach()
+  add_test(NAME cli/help COMMAND wonder_cli run --help)
+  set_tests_properties(cli/help PROPERTIES PASS_REGULAR_EXPRESSION "--method")
+  add_test(NAME cli/payload COMMAND wonder_cli payload)
+  set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
+endif()

@@ -1,0 +1,415 @@
+// Shared pieces of the wonder CLI: scene and episode options, argument parsing with messages
+// that name the bad value, JSON of episode records, statistics and a progress bar.
+#ifndef WONDER_APPS_WONDER_COMMON_HPP
+#define WONDER_APPS_WONDER_COMMON_HPP
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <wonder/diagnostics/sequential.hpp>
+#include <wonder/error.hpp>
+#include <wonder/radio/city_generator.hpp>
+#include <wonder/radio/episode.hpp>
+#include <wonder/radio/methods.hpp>
+#include <wonder/radio/radio_environment.hpp>
+#include <wonder/radio/scene_io.hpp>
+
+namespace wonder_cli {
+
+using namespace wonder::radio;
+using wonder::ErrorCode;
+using wonder::detail::fail;
+using Json = nlohmann::json;
+
+// ---- Scenes -------------------------------------------------------------------------------------
+
+//! Where a scene comes from: a file, or the procedural city of a seed.
+struct SceneOptions {
+    std::string file;             // .geojson/.json, .xml (Mitsuba), .ply, .obj
+    std::uint64_t city_seed = 0;  // generated city when no file
+    double cell = 2.0;            // service-grid cell, metres
+    double size = 700.0;          // window edge, metres
+    std::string window;           // "cx,cy" re-centres the scene on a size x size window
+
+    void add_to(CLI::App& app) {
+        app.add_option("--scene", file,
+                       "scene file: GeoJSON footprints (.geojson/.json), Mitsuba XML (.xml), PLY "
+                       "or OBJ mesh; default: the generated city of --city-seed");
+        app.add_option("--city-seed", city_seed, "seed of the generated city (embedded default)")
+            ->capture_default_str();
+        app.add_option("--cell", cell, "service-grid cell edge in metres (tab:params: 2)")
+            ->capture_default_str();
+        app.add_option("--size", size, "service window edge in metres (tab:params: 700)")
+            ->capture_default_str();
+        app.add_option("--window", window, "re-centre on the window centred at \"x,y\" metres");
+    }
+
+    void validate() const {
+        if (!(cell > 0.0) || !std::isfinite(cell) || cell > size) {
+            fail(ErrorCode::invalid_argument, "--cell must be > 0 and at most --size (got ", cell,
+                 ")");
+        }
+        if (!(size > 0.0) || !std::isfinite(size)) {
+            fail(ErrorCode::invalid_argument, "--size must be > 0 (got ", size, ")");
+        }
+        if (!file.empty() && !std::filesystem::exists(file)) {
+            fail(ErrorCode::io_error, "scene file '", file, "' does not exist");
+        }
+    }
+};
+
+inline std::vector<double> parse_numbers(const std::string& text, const std::string& what) {
+    std::vector<double> out;
+    std::stringstream in(text);
+    std::string part;
+    while (std::getline(in, part, ',')) {
+        std::size_t used = 0;
+        double v = 0.0;
+        try {
+            v = std::stod(part, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used == 0 || used != part.size() || !std::isfinite(v)) {
+            fail(ErrorCode::invalid_argument, what, ": '", part, "' is not a number");
+        }
+        out.push_back(v);
+    }
+    return out;
+}
+
+//! Loads or generates the scene.
+inline Scene make_scene(const SceneOptions& o, LoadReport* report = nullptr) {
+    o.validate();
+    Scene scene;
+    if (o.file.empty()) {
+        CityParams p;
+        p.cell = o.cell;
+        p.size = o.size;
+        scene = generate_city(o.city_seed, p);
+    } else {
+        LoadOptions lo;
+        lo.cell = o.cell;
+        lo.grid_size = o.size;
+        LoadedScene loaded = load_scene(o.file, lo);
+        if (report != nullptr) {
+            *report = loaded.report;
+        }
+        scene = std::move(loaded.scene);
+    }
+    if (!o.window.empty()) {
+        const auto c = parse_numbers(o.window, "--window");
+        if (c.size() != 2) {
+            fail(ErrorCode::invalid_argument, "--window needs \"x,y\" (got '", o.window, "')");
+        }
+        scene = window(scene, c[0], c[1], o.size);
+    }
+    return scene;
+}
+
+//! A split's generated scenes (seeds from split_seeds), the first `count` (0: all).
+inline std::vector<std::uint64_t> split_scene_seeds(const std::string& split, std::size_t count) {
+    Split s = Split::test;
+    if (split == "train") {
+        s = Split::train;
+    } else if (split == "validation") {
+        s = Split::validation;
+    } else if (split != "test") {
+        fail(ErrorCode::invalid_argument, "--split must be train, validation or test (got '", split,
+             "')");
+    }
+    auto seeds = split_seeds(s);
+    if (count > 0 && count < seeds.size()) {
+        seeds.resize(count);
+    }
+    return seeds;
+}
+
+//! "0-5", "0,2,4" or "3" -> seeds.
+inline std::vector<std::uint64_t> parse_seed_list(const std::string& text) {
+    std::vector<std::uint64_t> out;
+    std::stringstream in(text);
+    std::string part;
+    const auto number = [&](const std::string& s) {
+        std::size_t used = 0;
+        unsigned long long v = 0;
+        try {
+            v = std::stoull(s, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used == 0 || used != s.size() || s.find('-') != std::string::npos) {
+            fail(ErrorCode::invalid_argument, "--seeds: '", s,
+                 "' is not a non-negative integer (expected e.g. 0-5 or 0,1,2)");
+        }
+        return static_cast<std::uint64_t>(v);
+    };
+    while (std::getline(in, part, ',')) {
+        const auto dash = part.find('-', 1);
+        if (dash != std::string::npos) {
+            const auto a = number(part.substr(0, dash));
+            const auto b = number(part.substr(dash + 1));
+            if (b < a) {
+                fail(ErrorCode::invalid_argument, "--seeds: range '", part, "' is empty");
+            }
+            for (auto s = a; s <= b; ++s) {
+                out.push_back(s);
+            }
+        } else {
+            out.push_back(number(part));
+        }
+    }
+    if (out.empty()) {
+        fail(ErrorCode::invalid_argument, "--seeds is empty");
+    }
+    return out;
+}
+
+// ---- Episode options ----------------------------------------------------------------------------
+
+//! Episode and method parameters shared by run, eval and gap. Counts are read as signed so that
+//! a negative value gets a message naming it rather than a wrapped-around huge number.
+struct EpisodeOptions {
+    long long uavs = 10;
+    long long warmup = 15;
+    long long steps = 30;
+    long long horizon = 5;
+    long long k_c = 3;
+    long long k_dep = 2;
+    long long rounds = 3;
+    long long threads = 0;
+
+    void add_to(CLI::App& app) {
+        app.add_option("--uavs", uavs, "number of UAVs N")->capture_default_str();
+        app.add_option("--warmup", warmup, "flocking warm-up steps T_w")->capture_default_str();
+        app.add_option("--steps", steps, "steps of the evaluated method T_l")
+            ->capture_default_str();
+        app.add_option("--horizon", horizon, "synchronisation period H (steps per plan)")
+            ->capture_default_str();
+        app.add_option("--k-c", k_c, "K_c, proposals kept per reduction")->capture_default_str();
+        app.add_option("--k-dep", k_dep, "K_dep, relay depth in subgraph hops")
+            ->capture_default_str();
+        app.add_option("--rounds", rounds, "R, negotiation rounds")->capture_default_str();
+        app.add_option("--threads", threads, "ray-tracing threads (0: all cores)")
+            ->capture_default_str();
+    }
+
+    static std::size_t count(long long v, const char* name, long long lo, long long hi) {
+        if (v < lo || v > hi) {
+            fail(ErrorCode::invalid_argument, name, " must be between ", lo, " and ", hi, " (got ",
+                 v, ")");
+        }
+        return static_cast<std::size_t>(v);
+    }
+
+    [[nodiscard]] EpisodeConfig config(std::uint64_t seed) const {
+        EpisodeConfig c;
+        c.uavs = count(uavs, "--uavs", 1, 1000);
+        c.warmup_steps = count(warmup, "--warmup", 0, 100000);
+        c.method_steps = count(steps, "--steps", 0, 100000);
+        c.seed = seed;
+        return c;
+    }
+    [[nodiscard]] MethodOptions method_options() const {
+        MethodOptions o;
+        o.negotiation.k_c = count(k_c, "--k-c", 1, 65535);
+        o.negotiation.k_dep = count(k_dep, "--k-dep", 0, 1024);
+        o.negotiation.rounds = count(rounds, "--rounds", 0, 65535);
+        return o;
+    }
+    [[nodiscard]] RadioEnvironmentParams env_params() const {
+        RadioEnvironmentParams p;
+        p.mobility.horizon = count(horizon, "--horizon", 1, 16);
+        p.threads = count(threads, "--threads", 0, 256);
+        return p;
+    }
+    void validate() const {
+        (void)config(0);
+        (void)method_options();
+        (void)env_params();
+    }
+};
+
+//! Throws naming the method when the registry lacks it.
+inline void check_method(const MethodRegistry& registry, const std::string& name) {
+    if (!registry.contains(name)) {
+        fail(ErrorCode::invalid_argument, "unknown method '", name,
+             "' (known: ", registry.joined_names(), ")");
+    }
+}
+
+// ---- JSON ---------------------------------------------------------------------------------------
+
+inline Json metrics_json(const Metrics& m) {
+    Json raw = Json::object();
+    Json norm = Json::object();
+    for (std::size_t k = 0; k < metric_count; ++k) {
+        raw[metric_names[k]] = m.raw[k];
+        norm[metric_names[k]] = m.normalised[k];
+    }
+    return Json{{"raw", raw},
+                {"normalised", norm},
+                {"score", m.score},
+                {"mean_sinr_db", m.mean_sinr_db},
+                {"rate_p5_bps", m.rate_p5},
+                {"cells", m.cells}};
+}
+
+inline Json stats_json(const DecisionStats& s) {
+    Json j{{"negotiated", s.negotiated},
+           {"commits", s.commits},
+           {"rounds", s.rounds},
+           {"proposals", s.proposals},
+           {"bits", s.bits},
+           {"moved", s.moved},
+           {"evaluations", s.evaluations},
+           {"repaired", s.repaired},
+           {"dropped", s.dropped},
+           {"planned_connectivity", s.planned_connectivity}};
+    j["planned_score"] = std::isnan(s.planned_score) ? Json(nullptr) : Json(s.planned_score);
+    return j;
+}
+
+inline Json step_json(const StepRecord& r) {
+    Json pos = Json::array();
+    Json xy = Json::array();
+    for (std::size_t i = 0; i < r.positions.size(); ++i) {
+        pos.push_back({r.positions[i].ix, r.positions[i].iy});
+        xy.push_back({r.xy[i][0], r.xy[i][1]});
+    }
+    Json links = Json::array();
+    for (const auto& [a, b] : r.links) {
+        links.push_back({a, b});
+    }
+    Json j{{"t", r.step},
+           {"phase", to_string(r.phase)},
+           {"sync", r.sync},
+           {"lattice", pos},
+           {"xy", xy},
+           {"links", links},
+           {"roots", r.roots},
+           {"connected", r.connected},
+           {"metrics", metrics_json(r.metrics)},
+           {"score", r.metrics.score},
+           {"connectivity", r.connectivity}};
+    if (r.decision) {
+        j["decision"] = stats_json(r.stats);
+    }
+    return j;
+}
+
+inline Json episode_json(const EpisodeResult& e) {
+    Json steps = Json::array();
+    for (const auto& s : e.steps) {
+        steps.push_back(step_json(s));
+    }
+    return Json{{"scene", e.scene},
+                {"method", e.method},
+                {"seed", e.config.seed},
+                {"uavs", e.config.uavs},
+                {"warmup_steps", e.config.warmup_steps},
+                {"method_steps", e.config.method_steps},
+                {"connected_at_every_sync", e.connected_at_every_sync()},
+                {"min_sync_connectivity", e.min_sync_connectivity()},
+                {"final", metrics_json(e.final_state().metrics)},
+                {"steps", steps}};
+}
+
+inline void write_text(const std::filesystem::path& path, const std::string& text) {
+    std::ofstream out(path);
+    if (!out) {
+        fail(ErrorCode::io_error, "cannot write '", path.string(), "'");
+    }
+    out << text;
+    if (!out) {
+        fail(ErrorCode::io_error, "writing '", path.string(), "' failed");
+    }
+}
+
+inline void make_dir(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+        fail(ErrorCode::io_error, "cannot create output directory '", dir.string(),
+             "': ", ec.message());
+    }
+}
+
+// ---- Progress and statistics
+// ---------------------------------------------------------------------
+
+//! A one-line progress bar on stderr.
+class Progress {
+public:
+    explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+
+    void show(std::size_t done, std::size_t total, const std::string& tail) {
+        if (!enabled_) {
+            return;
+        }
+        const std::size_t width = 30;
+        const std::size_t fill = total == 0 ? width : std::min(width, done * width / total);
+        std::fprintf(stderr, "\r[%s%s] %zu/%zu %6.1f s  %s   ", std::string(fill, '#').c_str(),
+                     std::string(width - fill, '.').c_str(), done, total, seconds(), tail.c_str());
+        std::fflush(stderr);
+    }
+    void finish() {
+        if (enabled_) {
+            std::fprintf(stderr, "\n");
+        }
+    }
+    [[nodiscard]] double seconds() const {
+        return std::chrono::duration<double>(Clock::now() - start_).count();
+    }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    bool enabled_;
+    Clock::time_point start_;
+};
+
+//! Mean and 95 % CI half-width (NaN half-width for a single value).
+struct Stat {
+    double mean = 0.0;
+    double half = 0.0;
+    std::size_t n = 0;
+};
+
+inline Stat stat_of(const std::vector<double>& v) {
+    Stat s;
+    s.n = v.size();
+    if (v.empty()) {
+        s.mean = s.half = std::nan("");
+        return s;
+    }
+    const auto ci = wonder::diagnostics::mean_ci95(v);
+    s.mean = ci.mean;
+    s.half = v.size() > 1 ? ci.half_width : std::nan("");
+    return s;
+}
+
+inline std::string fmt_stat(const Stat& s, const char* f) {
+    char a[64];
+    char b[64];
+    std::snprintf(a, sizeof a, f, s.mean);
+    if (std::isnan(s.half)) {
+        return a;
+    }
+    std::snprintf(b, sizeof b, f, s.half);
+    return std::string(a) + " ± " + b;
+}
+
+}  // namespace wonder_cli
+
+#endif  // WONDER_APPS_WONDER_COMMON_HPP
