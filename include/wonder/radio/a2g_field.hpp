@@ -396,17 +396,19 @@ public:
     //! The service cells the maps are over.
     [[nodiscard]] const ServiceCells& cells() const noexcept { return *cells_; }
 
-    //! The gain map of a UAV at tx. Throws wonder::Error when tx is not finite or not above the
-    //! receivers.
+    //! The gain map of a UAV at tx. Throws wonder::Error when tx is not finite or less than 1 m
+    //! above the receivers.
     [[nodiscard]] GainMap build(Vec3 tx) const {
         if (!std::isfinite(tx.x) || !std::isfinite(tx.y) || !std::isfinite(tx.z)) {
             wonder::detail::fail(ErrorCode::invalid_input, "UAV position (", tx.x, ", ", tx.y, ", ",
                                  tx.z, ") is not finite");
         }
         const double rx_z = cells_->receiver_z();
-        if (!(tx.z > rx_z)) {
+        // At least 1 m above the receivers: Friis is a far-field law, and it keeps every gain
+        // inside the fixed-point range of RadioField (detail::fixed_gain).
+        if (!(tx.z >= rx_z + 1.0)) {
             wonder::detail::fail(ErrorCode::invalid_input, "UAV height ", tx.z,
-                                 " m is not above the receivers at ", rx_z, " m");
+                                 " m is not at least 1 m above the receivers at ", rx_z, " m");
         }
         const ServiceGrid& grid = scene_->grid;
         GainMap map;
