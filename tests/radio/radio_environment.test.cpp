@@ -155,6 +155,8 @@ TEST_CASE("bad input throws") {
     JointPlan plan(2);
     plan.assign(agent_at(0), CandidateIndex{500});
     CHECK_THROWS_AS((void)env.evaluate(plan), wonder::Error);
+    CHECK_THROWS_AS((void)env.candidates(agent_at(2)), wonder::Error);
+    CHECK_THROWS_AS((void)env.neighbours(agent_at(7)), wonder::Error);
     env.set_positions({});
     CHECK(env.agent_count() == 0);
     CHECK(env.evaluate(JointPlan(0)).connectivity == 1.0);

@@ -123,15 +123,16 @@ public:
     [[nodiscard]] std::size_t agent_count() const noexcept { return positions_.size(); }
     //! UAV i's feasible set (index = CandidateIndex).
     [[nodiscard]] const std::vector<Trajectory>& candidates(AgentId i) const {
-        return candidates_.at(i.index()).trajectories;
+        return candidate_set(i).trajectories;
     }
     //! UAV i's one-hop A2A neighbours at the current positions.
     [[nodiscard]] const std::vector<AgentId>& neighbours(AgentId i) const {
-        return neighbours_.at(i.index());
+        check_agent(i);
+        return neighbours_[i.index()];
     }
     //! The all-hover candidate of UAV i (always candidate 0).
     [[nodiscard]] std::optional<CandidateIndex> hover_candidate(AgentId i) const {
-        const auto& h = candidates_.at(i.index()).hover;
+        const auto& h = candidate_set(i).hover;
         if (!h) {
             return std::nullopt;
         }
@@ -252,7 +253,7 @@ public:
     [[nodiscard]] const RadioField& field() const noexcept { return field_; }
     //! UAV i's candidate endpoints (parallel to candidates(i)).
     [[nodiscard]] const std::vector<LatticePoint>& endpoints(AgentId i) const {
-        return candidates_.at(i.index()).endpoints;
+        return candidate_set(i).endpoints;
     }
     //! The scene (owned).
     [[nodiscard]] const Scene& scene() const noexcept { return scene_; }
@@ -274,6 +275,17 @@ public:
     [[nodiscard]] ThreadPool& pool() noexcept { return *pool_; }
 
 private:
+    void check_agent(AgentId i) const {
+        if (i.index() >= positions_.size()) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "agent ", i, " of ",
+                                 positions_.size());
+        }
+    }
+    [[nodiscard]] const CandidateSet& candidate_set(AgentId i) const {
+        check_agent(i);
+        return candidates_[i.index()];
+    }
+
     static RadioEnvironmentParams fixed(RadioEnvironmentParams p) {
         p.metrics.noise_mw = p.a2g.noise_mw();
         p.metrics.bandwidth_hz = p.a2g.bandwidth_hz;
