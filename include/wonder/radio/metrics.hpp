@@ -168,6 +168,7 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     double sum_rate = 0.0;
     double sum_rate2 = 0.0;
     double sum_interference = 0.0;
+    std::size_t zero_rates = 0;
     for (std::size_t c = 0; c < n; ++c) {
         const double s = serving_mw[c];
         const double interference = std::max(0.0, total_mw[c] - s);
@@ -175,7 +176,9 @@ inline void normalise(Metrics& m, const MetricParams& p) {
         covered += s >= coverage_mw ? 1U : 0U;
         sinr_ok += sinr >= sinr_min ? 1U : 0U;
         sum_db += sinr > 0.0 ? std::max(floor_db, 10.0 * std::log10(sinr)) : floor_db;
-        const double rate = b * std::log2(1.0 + sinr);
+        // Cells no UAV reaches (common behind buildings) skip both logarithms.
+        const double rate = sinr > 0.0 ? b * std::log2(1.0 + sinr) : 0.0;
+        zero_rates += rate == 0.0 ? 1U : 0U;
         scratch[c] = rate;
         sum_rate += rate;
         sum_rate2 += rate * rate;
@@ -185,9 +188,13 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     m.mean_sinr_db = sum_db * inv;
     const std::size_t rank = static_cast<std::size_t>(std::ceil(0.05 * static_cast<double>(n)));
     const std::size_t at = std::min(n - 1, rank == 0 ? 0 : rank - 1);
-    std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(at),
-                     scratch.end());
-    m.rate_p5 = scratch[at];
+    if (zero_rates > at) {
+        m.rate_p5 = 0.0;  // the at-th smallest is one of the zeros; no selection needed
+    } else {
+        std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(at),
+                         scratch.end());
+        m.rate_p5 = scratch[at];
+    }
     m.raw[0] = static_cast<double>(covered) * inv;
     m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : m.rate_p5;
     m.raw[2] = static_cast<double>(sinr_ok) * inv;
