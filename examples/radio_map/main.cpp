@@ -259,14 +259,15 @@ void draw(const RadioEnvironment& env, const std::string& title, const std::stri
     image.write_png(path);
 }
 
-nlohmann::json metrics_json(const Metrics& m) {
+nlohmann::json metrics_json(const Metrics& m, bool mu2_is_rate) {
     nlohmann::json j;
     j["J"] = m.score;
     j["cells"] = m.cells;
     j["mu2_mean_sinr_db"] = m.mean_sinr_db;
     j["mu2_rate_p5_bps"] = m.rate_p5;
-    const char* units[] = {"fraction", "dB or bit/s", "fraction", "bit/s",
-                           "fraction", "fraction",    "mW"};
+    const char* units[] = {
+        "fraction", mu2_is_rate ? "bit/s" : "dB", "fraction", "bit/s", "fraction", "fraction",
+        "mW"};
     for (std::size_t k = 0; k < metric_count; ++k) {
         nlohmann::json e;
         e["raw"] = m.raw[k];
@@ -440,7 +441,7 @@ int run(const Options& o) {
     }
     j["links"] = links;
     j["connectivity"] = env.network().connectivity;
-    j["metrics"] = metrics_json(m);
+    j["metrics"] = metrics_json(m, o.mu2 == "rate-p5");
     j["mu2_variant"] = o.mu2;
     j["placement"] = {{"mode", o.placement}, {"seed", o.seed}, {"warmup_steps", o.warmup_steps}};
     std::ofstream json_out(o.json);
