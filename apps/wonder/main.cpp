@@ -713,12 +713,10 @@ int cmd_scene(const SceneCmdOptions& o) {
     if (!o.png.empty()) {
         const double size = 700;
         Image img(static_cast<std::size_t>(size + 260), static_cast<std::size_t>(size + 60));
-        draw_map(
-            img, s, {}, nullptr, A2aParams{}.backhaul_radius, 20, 40, size,
-            s.name +
-                fmt(": %.0f m window, buildings darker = taller (max %.0f m)", s.grid.width()) +
-                fmt("%.0f", s.max_height()),
-            ColourScale{});
+        draw_map(img, s, {}, nullptr, A2aParams{}.backhaul_radius, 20, 40, size,
+                 s.name + fmt(": %.0f m window, buildings darker = taller", s.grid.width()) +
+                     fmt(" (tallest %.0f m)", s.max_height()),
+                 ColourScale{});
         img.draw_text(size + 40, 60, "red square: gateway", colours::black);
         img.draw_text(size + 40, 76, "red circle: 150 m backhaul", colours::black);
         img.write_png(o.png);
