@@ -11,6 +11,7 @@ if(WONDER_BUILD_TESTS)
     "unknown_method|run --method no-such-method --no-png -q|unknown method 'no-such-method'"
     "missing_scene|run --scene /nonexistent/city.geojson --no-png -q|scene file '/nonexistent/city.geojson' does not exist"
     "negative_steps|run --steps -5 --no-png -q|--steps must be between 0 and 100000 \\(got -5\\)"
+    "negative_seed|run --seed -1 --no-png -q|--seed: must be a non-negative integer \\(got -1\\)"
     "unknown_flag|run --no-such-flag|The following argument was not expected: --no-such-flag"
     "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
     "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty")

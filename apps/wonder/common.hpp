@@ -32,6 +32,20 @@ using wonder::ErrorCode;
 using wonder::detail::fail;
 using Json = nlohmann::json;
 
+//! Rejects a leading minus sign, which CLI11 2.1 would otherwise wrap around for unsigned
+//! options (-1 becoming 2^64 - 1).
+inline CLI::Validator non_negative() {
+    return CLI::Validator(
+        [](std::string& value) {
+            const auto first = value.find_first_not_of(" \t");
+            if (first != std::string::npos && value[first] == '-') {
+                return "must be a non-negative integer (got " + value + ")";
+            }
+            return std::string{};
+        },
+        "UINT>=0");
+}
+
 // ---- Scenes -------------------------------------------------------------------------------------
 
 //! Where a scene comes from: a file, or the procedural city of a seed.
@@ -47,6 +61,7 @@ struct SceneOptions {
                        "scene file: GeoJSON footprints (.geojson/.json), Mitsuba XML (.xml), PLY "
                        "or OBJ mesh; default: the generated city of --city-seed");
         app.add_option("--city-seed", city_seed, "seed of the generated city (embedded default)")
+            ->check(non_negative())
             ->capture_default_str();
         app.add_option("--cell", cell, "service-grid cell edge in metres (tab:params: 2)")
             ->capture_default_str();

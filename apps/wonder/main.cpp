@@ -772,6 +772,7 @@ int main(int argc, char** argv) {
     run_cmd->add_option("--method,-m", run.method, "method (see --list-methods)")
         ->capture_default_str();
     run_cmd->add_option("--seed", run.seed, "episode seed (initial cluster, elections)")
+        ->check(non_negative())
         ->capture_default_str();
     run_cmd->add_option("--out,-o", run.out, "output directory")->capture_default_str();
     run_cmd->add_option("--panel-every", run.panel_every, "steps between PNG panels")
