@@ -31,9 +31,13 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numbers>
 #include <span>
 #include <vector>
 
@@ -133,29 +137,48 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     }
 }
 
-//! Computes mu_1..mu_7 over the cells from serving and total power (mW) and connectivity C.
-//! `scratch` holds the per-cell rates for the percentile (reused to avoid allocation).
-//! Throws wonder::Error when the arrays differ in length; an empty cell set gives zeros.
-[[nodiscard]] inline Metrics compute_metrics(std::span<const double> serving_mw,
-                                             std::span<const double> total_mw,
-                                             double connectivity,
-                                             const MetricParams& params,
-                                             std::vector<double>& scratch) {
+namespace detail {
+inline void check_metric_inputs(std::span<const double> serving_mw,
+                                std::span<const double> total_mw) {
     if (serving_mw.size() != total_mw.size()) {
         wonder::detail::fail(ErrorCode::invalid_input, "metrics: ", serving_mw.size(),
                              " serving powers but ", total_mw.size(), " total powers");
     }
+}
+
+//! Metrics of an empty cell set: nothing is covered and the SINR average is the floor, not 0 dB.
+[[nodiscard]] inline Metrics empty_metrics(double connectivity, const MetricParams& params) {
     Metrics m;
+    m.raw[5] = connectivity;
+    m.mean_sinr_db = params.sinr_floor_db;
+    m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : 0.0;
+    normalise(m, params);
+    return m;
+}
+
+//! Index of the nearest-rank 5th percentile (the ceil(0.05 n)-th smallest) among n > 0 values.
+[[nodiscard]] inline std::size_t p5_rank(std::size_t n) noexcept {
+    const std::size_t rank = static_cast<std::size_t>(std::ceil(0.05 * static_cast<double>(n)));
+    return std::min(n - 1, rank == 0 ? 0 : rank - 1);
+}
+}  // namespace detail
+
+//! The straightforward scalar implementation of compute_metrics (std::log10 and std::log2 per
+//! cell, sequential sums, std::nth_element for the percentile). compute_metrics gives the same
+//! metrics to within 1e-12 relative (docs/performance.md); tests compare the two.
+[[nodiscard]] inline Metrics compute_metrics_reference(std::span<const double> serving_mw,
+                                                       std::span<const double> total_mw,
+                                                       double connectivity,
+                                                       const MetricParams& params,
+                                                       std::vector<double>& scratch) {
+    detail::check_metric_inputs(serving_mw, total_mw);
     const std::size_t n = serving_mw.size();
+    if (n == 0) {
+        return detail::empty_metrics(connectivity, params);
+    }
+    Metrics m;
     m.cells = n;
     m.raw[5] = connectivity;
-    if (n == 0) {
-        // No cells: nothing is covered and the SINR average is the floor, not 0 dB.
-        m.mean_sinr_db = params.sinr_floor_db;
-        m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : 0.0;
-        normalise(m, params);
-        return m;
-    }
     const double coverage_mw = std::pow(10.0, params.coverage_threshold_dbm / 10.0);
     const double sinr_min = std::pow(10.0, params.sinr_threshold_db / 10.0);
     const double floor_db = params.sinr_floor_db;
@@ -186,8 +209,7 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     }
     const double inv = 1.0 / static_cast<double>(n);
     m.mean_sinr_db = sum_db * inv;
-    const std::size_t rank = static_cast<std::size_t>(std::ceil(0.05 * static_cast<double>(n)));
-    const std::size_t at = std::min(n - 1, rank == 0 ? 0 : rank - 1);
+    const std::size_t at = detail::p5_rank(n);
     if (zero_rates > at) {
         m.rate_p5 = 0.0;  // the at-th smallest is one of the zeros; no selection needed
     } else {
@@ -205,6 +227,323 @@ inline void normalise(Metrics& m, const MetricParams& p) {
     return m;
 }
 
+//! compute_metrics_reference with its own scratch buffer.
+[[nodiscard]] inline Metrics compute_metrics_reference(std::span<const double> serving_mw,
+                                                       std::span<const double> total_mw,
+                                                       double connectivity,
+                                                       const MetricParams& params) {
+    std::vector<double> scratch;
+    return compute_metrics_reference(serving_mw, total_mw, connectivity, params, scratch);
+}
+
+namespace detail {
+
+// ---- Vectorised metric combination ----------------------------------------------------------
+//
+// The combination is compute-bound on two logarithms per cell, and the standard ones do not
+// vectorise without -ffast-math, which must not reach users through the exported target. So the
+// kernel below uses its own natural logarithm, written with GCC vector extensions on 8 doubles,
+// and is compiled three times with function-level target attributes (AVX-512F, AVX2, baseline
+// SSE2) behind a run-time CPU check. Every clone does the same IEEE operations lane by lane in
+// the same order, with floating-point contraction switched off, so results do not depend on the
+// CPU the program runs on.
+
+using Lanes = double __attribute__((vector_size(64)));
+using LaneMask = std::int64_t __attribute__((vector_size(64)));
+inline constexpr std::size_t lane_count = 8;
+
+//! Coefficients 1 / (2k + 3) of ln(m) = 2s (1 + z/3 + z^2/5 + ...), s = (m - 1) / (m + 1),
+//! z = s^2. For m in [sqrt(1/2), sqrt(2)), z <= 0.0295, so ten terms after the first leave a
+//! truncation below 2.5e-17 relative: the result is within a few ulp of the exact logarithm.
+inline constexpr std::array<double, 10> log_series{1.0 / 3.0,  1.0 / 5.0,  1.0 / 7.0,  1.0 / 9.0,
+                                                   1.0 / 11.0, 1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0,
+                                                   1.0 / 19.0, 1.0 / 21.0};
+
+//! ln 2 split so that e * ln2_hi is exact for every binary exponent e (ln 2 with its low 32
+//! mantissa bits cleared) and ln2_lo carries the rest.
+inline constexpr double ln2_hi =
+    std::bit_cast<double>(std::bit_cast<std::uint64_t>(std::numbers::ln2) & ~0xFFFFFFFFULL);
+inline constexpr double ln2_lo = std::numbers::ln2 - ln2_hi;
+
+//! Replaces 8 positive, finite, normal doubles by their natural logarithms. (In place: vectors
+//! passed by value would change the calling convention between the clones.)
+[[gnu::always_inline]] inline void lanes_log(Lanes& x) noexcept {
+    const auto bits = __builtin_bit_cast(LaneMask, x);
+    LaneMask e = (bits >> 52) - 1023;
+    const LaneMask mant = (bits & 0x000FFFFFFFFFFFFFLL) | 0x3FF0000000000000LL;
+    Lanes m = __builtin_bit_cast(Lanes, mant);  // x = m 2^e, m in [1, 2)
+    const LaneMask big = m > std::numbers::sqrt2;
+    m = big ? m * 0.5 : m;    // m in [sqrt(1/2), sqrt(2)): the series converges fastest
+    e -= big;                 // masks are -1 where true
+    const Lanes f = m - 1.0;  // exact (Sterbenz)
+    const Lanes s = f / (f + 2.0);
+    const Lanes z = s * s;
+    // Estrin's scheme rather than Horner's: a dependency chain of 5 multiply-adds instead of 9,
+    // so independent cells overlap better. All terms are positive, so either order is accurate.
+    const auto& c = log_series;
+    const Lanes z2 = z * z;
+    const Lanes z4 = z2 * z2;
+    const Lanes q0 = z * c[1] + c[0];
+    const Lanes q1 = z * c[3] + c[2];
+    const Lanes q2 = z * c[5] + c[4];
+    const Lanes q3 = z * c[7] + c[6];
+    const Lanes q4 = z * c[9] + c[8];
+    const Lanes p = (z2 * q1 + q0) + z4 * ((z2 * q3 + q2) + z4 * q4);
+    const Lanes s2 = s + s;
+    const Lanes ln_m = s2 + s2 * (z * p);
+    // e as a double without an int64 -> double conversion (AVX-512F and AVX2 have none): add it
+    // to the bits of 1.5 * 2^52, whose unit in the last place is 1, and subtract 1.5 * 2^52.
+    constexpr double magic = 0x1.8p52;
+    const Lanes ed = __builtin_bit_cast(Lanes, e + __builtin_bit_cast(std::int64_t, magic)) - magic;
+    x = ed * ln2_hi + (ln_m + ed * ln2_lo);
+}
+
+//! Per-lane sums of one pass over the cells (see compute_metrics).
+struct MetricSums {
+    double db = 0.0;
+    double rate = 0.0;
+    double rate2 = 0.0;
+    double interference = 0.0;
+    std::size_t covered = 0;
+    std::size_t sinr_ok = 0;
+    std::size_t zero_rates = 0;
+    double min_positive_rate = 0.0;  //!< +inf when no rate is positive
+    double max_rate = 0.0;
+};
+
+//! Constants of the pass, derived once from MetricParams.
+struct MetricConstants {
+    double coverage_mw;
+    double sinr_min;
+    double floor_db;
+    double floor_sinr;  //!< below this SINR the cell's dB value is the floor
+    double noise;
+    double db_per_ln;    //!< 10 / ln 10
+    double rate_per_ln;  //!< B / ln 2
+};
+
+//! Lane-wise accumulators of the pass over the cells.
+struct MetricLanes {
+    Lanes db{};
+    Lanes rate_sum{};
+    Lanes rate2_sum{};
+    Lanes interference_sum{};
+    LaneMask covered{};
+    LaneMask sinr_ok{};
+    LaneMask zero{};
+    Lanes min_pos = Lanes{} + std::numeric_limits<double>::infinity();
+    Lanes max_rate{};
+
+    //! Adds 8 cells (lanes where `valid` is 0 add nothing) and writes their rates to `out`.
+    [[gnu::always_inline]] void add(const double* sp,
+                                    const double* tp,
+                                    const LaneMask& valid,
+                                    const MetricConstants& k,
+                                    double* out) noexcept {
+        Lanes s;
+        Lanes t;
+        std::memcpy(&s, sp, sizeof(s));
+        std::memcpy(&t, tp, sizeof(t));
+        const Lanes diff = t - s;
+        const Lanes interference = diff > 0.0 ? diff : Lanes{};
+        const Lanes sinr = s / (interference + k.noise);
+        covered -= valid & (s >= k.coverage_mw);
+        sinr_ok -= valid & (sinr >= k.sinr_min);
+        // Below floor_sinr the floor wins; clamping there keeps the logarithm's argument normal.
+        Lanes cell_db = sinr > k.floor_sinr ? sinr : Lanes{} + k.floor_sinr;
+        lanes_log(cell_db);
+        cell_db *= k.db_per_ln;
+        const Lanes clamped_db = cell_db > k.floor_db ? cell_db : Lanes{} + k.floor_db;
+        db += valid ? clamped_db : Lanes{};
+        Lanes rate = sinr + 1.0;
+        lanes_log(rate);
+        rate = valid ? rate * k.rate_per_ln : Lanes{};
+        zero -= valid & (rate == 0.0);
+        rate_sum += rate;
+        rate2_sum += rate * rate;
+        interference_sum += valid ? interference : Lanes{};
+        min_pos = ((rate > 0.0) & (rate < min_pos)) ? rate : min_pos;
+        max_rate = rate > max_rate ? rate : max_rate;
+        std::memcpy(out, &rate, sizeof(rate));
+    }
+};
+
+//! One pass: per-cell SINR, the dB value and the rate, summed lane-wise; rates go to `rates`.
+//! Cells are processed 8 at a time; the last partial block is padded and its lanes masked out.
+[[gnu::always_inline]] inline MetricSums metric_pass(const double* serving,
+                                                     const double* total,
+                                                     std::size_t n,
+                                                     const MetricConstants& k,
+                                                     double* rates) noexcept {
+    MetricLanes acc;
+    const LaneMask all = LaneMask{} - 1;
+    std::size_t c = 0;
+    for (; c + lane_count <= n; c += lane_count) {
+        acc.add(serving + c, total + c, all, k, rates + c);
+    }
+    if (c < n) {
+        alignas(64) double s[lane_count] = {};
+        alignas(64) double t[lane_count] = {};
+        alignas(64) double r[lane_count] = {};
+        LaneMask valid{};
+        for (std::size_t j = 0; c + j < n; ++j) {
+            s[j] = serving[c + j];
+            t[j] = total[c + j];
+            valid[j] = -1;
+        }
+        acc.add(s, t, valid, k, r);
+        for (std::size_t j = 0; c + j < n; ++j) {
+            rates[c + j] = r[j];
+        }
+    }
+    MetricSums out;
+    out.min_positive_rate = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < lane_count; ++j) {  // lane 0 first: a fixed order
+        out.db += acc.db[j];
+        out.rate += acc.rate_sum[j];
+        out.rate2 += acc.rate2_sum[j];
+        out.interference += acc.interference_sum[j];
+        out.covered += static_cast<std::size_t>(acc.covered[j]);
+        out.sinr_ok += static_cast<std::size_t>(acc.sinr_ok[j]);
+        out.zero_rates += static_cast<std::size_t>(acc.zero[j]);
+        out.min_positive_rate = std::min(out.min_positive_rate, acc.min_pos[j]);
+        out.max_rate = std::max(out.max_rate, acc.max_rate[j]);
+    }
+    return out;
+}
+
+[[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx512(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const MetricConstants& k,
+    double* rates) noexcept {
+    return metric_pass(serving, total, n, k, rates);
+}
+[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx2(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const MetricConstants& k,
+    double* rates) noexcept {
+    return metric_pass(serving, total, n, k, rates);
+}
+[[gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_baseline(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const MetricConstants& k,
+    double* rates) noexcept {
+    return metric_pass(serving, total, n, k, rates);
+}
+
+//! The pass for the CPU this runs on.
+inline MetricSums metric_pass_dispatch(const double* serving,
+                                       const double* total,
+                                       std::size_t n,
+                                       const MetricConstants& k,
+                                       double* rates) noexcept {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f")) {
+        return metric_pass_avx512(serving, total, n, k, rates);
+    }
+    if (__builtin_cpu_supports("avx2")) {
+        return metric_pass_avx2(serving, total, n, k, rates);
+    }
+    return metric_pass_baseline(serving, total, n, k, rates);
+}
+
+//! The k-th smallest (0-based) positive value of v, which holds non-negative doubles with
+//! positive ones in [lo, hi]; v is reordered. Same value as std::nth_element over the positive
+//! values: non-negative doubles order like their bit patterns, so one histogram pass over 4096
+//! buckets of the bit range finds the bucket holding rank k, and only that bucket is selected.
+[[nodiscard]] inline double select_positive(std::span<double> v,
+                                            std::size_t k,
+                                            double lo,
+                                            double hi) {
+    const std::uint64_t lo_bits = std::bit_cast<std::uint64_t>(lo);
+    const std::uint64_t range = std::bit_cast<std::uint64_t>(hi) - lo_bits;
+    constexpr std::size_t buckets = 4096;
+    unsigned shift = 0;
+    while ((range >> shift) >= buckets) {
+        ++shift;
+    }
+    std::array<std::uint32_t, buckets> hist{};
+    for (const double x : v) {
+        if (x > 0.0) {
+            ++hist[(std::bit_cast<std::uint64_t>(x) - lo_bits) >> shift];
+        }
+    }
+    std::size_t below = 0;
+    std::size_t b = 0;
+    while (below + hist[b] <= k) {
+        below += hist[b];
+        ++b;
+    }
+    std::size_t kept = 0;
+    for (const double x : v) {
+        if (x > 0.0 && ((std::bit_cast<std::uint64_t>(x) - lo_bits) >> shift) == b) {
+            v[kept++] = x;
+        }
+    }
+    const auto first = v.begin();
+    std::nth_element(first, first + static_cast<std::ptrdiff_t>(k - below),
+                     first + static_cast<std::ptrdiff_t>(kept));
+    return v[k - below];
+}
+
+}  // namespace detail
+
+//! Computes mu_1..mu_7 over the cells from serving and total power (mW) and connectivity C.
+//! `scratch` holds the per-cell rates for the percentile (reused to avoid allocation).
+//! Throws wonder::Error when the arrays differ in length; an empty cell set gives zeros.
+//!
+//! The vectorised implementation (detail::metric_pass): coverage and the SINR threshold are
+//! compared in the linear domain, the two logarithms per cell come from detail::lanes_log, sums
+//! are kept in 8 lanes, and the percentile is a histogram selection. Matches
+//! compute_metrics_reference to within 1e-12 relative on every metric (the fractions exactly);
+//! the result is the same on every x86-64 CPU.
+[[nodiscard]] inline Metrics compute_metrics(std::span<const double> serving_mw,
+                                             std::span<const double> total_mw,
+                                             double connectivity,
+                                             const MetricParams& params,
+                                             std::vector<double>& scratch) {
+    detail::check_metric_inputs(serving_mw, total_mw);
+    const std::size_t n = serving_mw.size();
+    if (n == 0) {
+        return detail::empty_metrics(connectivity, params);
+    }
+    const detail::MetricConstants k{
+        .coverage_mw = std::pow(10.0, params.coverage_threshold_dbm / 10.0),
+        .sinr_min = std::pow(10.0, params.sinr_threshold_db / 10.0),
+        .floor_db = params.sinr_floor_db,
+        .floor_sinr = std::max(std::numeric_limits<double>::min(),
+                               std::pow(10.0, params.sinr_floor_db / 10.0)),
+        .noise = params.noise_mw,
+        .db_per_ln = 10.0 / std::numbers::ln10,
+        .rate_per_ln = params.bandwidth_hz / std::numbers::ln2};
+    scratch.resize(n);
+    const detail::MetricSums sums =
+        detail::metric_pass_dispatch(serving_mw.data(), total_mw.data(), n, k, scratch.data());
+    Metrics m;
+    m.cells = n;
+    m.raw[5] = connectivity;
+    const double inv = 1.0 / static_cast<double>(n);
+    m.mean_sinr_db = sums.db * inv;
+    const std::size_t at = detail::p5_rank(n);
+    m.rate_p5 = sums.zero_rates > at
+                    ? 0.0
+                    : detail::select_positive(scratch, at - sums.zero_rates, sums.min_positive_rate,
+                                              sums.max_rate);
+    m.raw[0] = static_cast<double>(sums.covered) * inv;
+    m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : m.rate_p5;
+    m.raw[2] = static_cast<double>(sums.sinr_ok) * inv;
+    m.raw[3] = sums.rate * inv;
+    m.raw[4] = sums.rate2 > 0.0 ? (m.raw[3] * m.raw[3]) / (sums.rate2 * inv) : 0.0;
+    m.raw[6] = sums.interference * inv;
+    normalise(m, params);
+    return m;
+}
 //! Convenience overload with its own scratch buffer.
 [[nodiscard]] inline Metrics compute_metrics(std::span<const double> serving_mw,
                                              std::span<const double> total_mw,

@@ -1,0 +1,225 @@
+// The vectorised metric combination (compute_metrics) against the scalar reference
+// (compute_metrics_reference) on random fields and on fields of a real scene, plus its parts:
+// the vector logarithm, the histogram selection, and the agreement of the per-CPU clones.
+//
+// Tolerance: the fractions (mu1, mu3, mu6) are counts and must match exactly; every other value
+// within 1e-12 relative. The two differ only by the logarithm (detail::lanes_log, within 2 ulp
+// of std::log) and by summing in 8 lanes instead of one, each a few ulp per cell; over 10^5
+// cells that stays below 1e-13 relative.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <wonder/core/rng.hpp>
+#include <wonder/radio/a2g_field.hpp>
+#include <wonder/radio/metrics.hpp>
+#include <wonder/radio/mobility.hpp>
+
+#include "radio/physics_fixtures.hpp"
+
+using namespace wonder;
+using namespace wonder::radio;
+
+namespace {
+
+constexpr double tolerance = 1e-12;
+
+bool close(double a, double b) {
+    return std::abs(a - b) <= tolerance * std::max({std::abs(a), std::abs(b), 1e-300});
+}
+
+void check_same(const Metrics& fast, const Metrics& ref) {
+    CHECK(fast.cells == ref.cells);
+    CHECK(fast.raw[0] == ref.raw[0]);
+    CHECK(fast.raw[2] == ref.raw[2]);
+    CHECK(fast.raw[5] == ref.raw[5]);
+    for (const std::size_t k : {1, 3, 4, 6}) {
+        CAPTURE(k);
+        CAPTURE(fast.raw[k]);
+        CAPTURE(ref.raw[k]);
+        CHECK(close(fast.raw[k], ref.raw[k]));
+    }
+    CHECK(close(fast.mean_sinr_db, ref.mean_sinr_db));
+    CHECK(close(fast.rate_p5, ref.rate_p5));
+    CHECK(close(fast.score, ref.score));
+}
+
+// A random field: serving powers log-uniform over [10^lo, 10^hi] mW, a fraction `dark` of cells
+// unreached (0 mW), interference up to 100 times the serving power.
+void random_field(Rng& rng,
+                  std::size_t n,
+                  double dark,
+                  double lo,
+                  double hi,
+                  std::vector<double>& serving,
+                  std::vector<double>& total) {
+    serving.assign(n, 0.0);
+    total.assign(n, 0.0);
+    for (std::size_t c = 0; c < n; ++c) {
+        if (rng.uniform() < dark) {
+            continue;
+        }
+        serving[c] = std::pow(10.0, lo + (hi - lo) * rng.uniform());
+        total[c] = serving[c] * (1.0 + 100.0 * rng.uniform() * rng.uniform());
+    }
+}
+
+}  // namespace
+
+TEST_CASE("lanes_log is within 2 ulp of std::log over the whole normal range") {
+    Rng rng(derive_seed(7, 1));
+    double worst = 0.0;
+    for (int i = 0; i < 20000; ++i) {
+        radio::detail::Lanes x;
+        for (std::size_t j = 0; j < radio::detail::lane_count; ++j) {
+            x[j] = std::ldexp(1.0 + rng.uniform(), static_cast<int>(rng.below(2040)) - 1020);
+        }
+        if (i == 0) {
+            x[0] = 1.0;
+            x[1] = std::numeric_limits<double>::min();
+            x[2] = std::numeric_limits<double>::max();
+            x[3] = std::nextafter(1.0, 2.0);
+            x[4] = std::nextafter(1.0, 0.0);
+            x[5] = std::numbers::sqrt2;
+        }
+        radio::detail::Lanes y = x;
+        radio::detail::lanes_log(y);
+        for (std::size_t j = 0; j < radio::detail::lane_count; ++j) {
+            const double want = std::log(x[j]);
+            const double ulp = std::abs(std::nextafter(want, 0.0) - want);
+            const double err = want == 0.0 ? std::abs(y[j]) : std::abs(y[j] - want) / ulp;
+            worst = std::max(worst, err);
+        }
+    }
+    CAPTURE(worst);
+    CHECK(worst <= 2.0);
+}
+
+TEST_CASE("select_positive equals nth_element over the positive values") {
+    Rng rng(derive_seed(7, 2));
+    for (const std::size_t n : {1, 2, 7, 100, 5000}) {
+        std::vector<double> v(n);
+        for (auto& x : v) {
+            const double r = rng.uniform();
+            x = r < 0.2 ? 0.0 : (r < 0.3 ? 42.0 : std::pow(10.0, 12.0 * rng.uniform()));
+        }
+        std::vector<double> pos;
+        for (const double x : v) {
+            if (x > 0.0) {
+                pos.push_back(x);
+            }
+        }
+        if (pos.empty()) {
+            continue;
+        }
+        const double lo = *std::min_element(pos.begin(), pos.end());
+        const double hi = *std::max_element(pos.begin(), pos.end());
+        std::sort(pos.begin(), pos.end());
+        for (std::size_t k = 0; k < pos.size(); k += std::max<std::size_t>(1, pos.size() / 17)) {
+            auto copy = v;
+            CHECK(radio::detail::select_positive(copy, k, lo, hi) == pos[k]);
+        }
+    }
+}
+
+TEST_CASE("fast metrics match the reference on random fields") {
+    Rng rng(derive_seed(7, 3));
+    MetricParams p;
+    p.noise_mw = 1.995e-9;
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<double> scratch;
+    for (const std::size_t n : {1, 3, 8, 9, 15, 16, 17, 1000, 68001}) {
+        for (const double dark : {0.0, 0.02, 0.5, 1.0}) {
+            for (const SinrMetric mu2 : {SinrMetric::mean_sinr_db, SinrMetric::rate_p5}) {
+                CAPTURE(n);
+                CAPTURE(dark);
+                p.mu2 = mu2;
+                random_field(rng, n, dark, -14.0, -4.0, serving, total);
+                check_same(compute_metrics(serving, total, 0.7, p, scratch),
+                           compute_metrics_reference(serving, total, 0.7, p));
+            }
+        }
+    }
+    // Every SINR at or below the floor, and far above the 30 dB reference.
+    random_field(rng, 999, 0.0, -20.0, -15.0, serving, total);
+    check_same(compute_metrics(serving, total, 1.0, p),
+               compute_metrics_reference(serving, total, 1.0, p));
+    random_field(rng, 999, 0.0, 0.0, 3.0, serving, total);
+    check_same(compute_metrics(serving, total, 1.0, p),
+               compute_metrics_reference(serving, total, 1.0, p));
+}
+
+TEST_CASE("the per-CPU clones of the metric pass give bit-identical sums") {
+    Rng rng(derive_seed(7, 4));
+    std::vector<double> serving;
+    std::vector<double> total;
+    random_field(rng, 10007, 0.01, -14.0, -4.0, serving, total);
+    const radio::detail::MetricConstants k{.coverage_mw = 1e-9,
+                                           .sinr_min = 1.0,
+                                           .floor_db = -30.0,
+                                           .floor_sinr = 1e-3,
+                                           .noise = 2e-9,
+                                           .db_per_ln = 10.0 / std::numbers::ln10,
+                                           .rate_per_ln = 1e8 / std::numbers::ln2};
+    std::vector<double> r0(serving.size());
+    std::vector<double> r1(serving.size());
+    const auto base = radio::detail::metric_pass_baseline(serving.data(), total.data(),
+                                                          serving.size(), k, r0.data());
+    const auto same = [&](const radio::detail::MetricSums& s) {
+        CHECK(s.db == base.db);
+        CHECK(s.rate == base.rate);
+        CHECK(s.rate2 == base.rate2);
+        CHECK(s.interference == base.interference);
+        CHECK(s.covered == base.covered);
+        CHECK(s.sinr_ok == base.sinr_ok);
+        CHECK(s.zero_rates == base.zero_rates);
+        CHECK(s.min_positive_rate == base.min_positive_rate);
+        CHECK(s.max_rate == base.max_rate);
+        CHECK(r1 == r0);
+    };
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2")) {
+        same(radio::detail::metric_pass_avx2(serving.data(), total.data(), serving.size(), k,
+                                             r1.data()));
+    }
+    if (__builtin_cpu_supports("avx512f")) {
+        same(radio::detail::metric_pass_avx512(serving.data(), total.data(), serving.size(), k,
+                                               r1.data()));
+    }
+}
+
+TEST_CASE("fast metrics match the reference on fields of a procedural city") {
+    const Scene scene = testing::small_city(3);
+    const EmbreeScene tracer(scene.mesh);
+    ThreadPool pool(2);
+    const ServiceCells cells(scene.grid, scene.ground_z);
+    const GainMapBuilder builder(scene, tracer, cells, pool);
+    const Lattice lattice(scene);
+    Rng rng(derive_seed(7, 5));
+    std::vector<std::shared_ptr<const GainMap>> maps;
+    while (maps.size() < 10) {
+        const LatticePoint q{static_cast<std::int32_t>(rng.below(lattice.nx())),
+                             static_cast<std::int32_t>(rng.below(lattice.ny()))};
+        if (lattice.feasible(q)) {
+            maps.push_back(std::make_shared<const GainMap>(builder.build(lattice.position(q))));
+        }
+    }
+    MetricParams p;
+    p.noise_mw = builder.params().noise_mw();
+    for (const std::size_t uavs : {1, 3, 10}) {
+        RadioField field(cells.size(), builder.params().eirp_mw());
+        field.assign({maps.begin(), maps.begin() + static_cast<std::ptrdiff_t>(uavs)});
+        for (const SinrMetric mu2 : {SinrMetric::mean_sinr_db, SinrMetric::rate_p5}) {
+            CAPTURE(uavs);
+            p.mu2 = mu2;
+            check_same(compute_metrics(field.serving(), field.total(), 0.9, p),
+                       compute_metrics_reference(field.serving(), field.total(), 0.9, p));
+        }
+    }
+}
