@@ -558,7 +558,10 @@ int cmd_gap(const GapOptions& o) {
     md +=
         "\n(eta_r, the assumptions, recursion and conclusion of row r belong to round r -> r+1.)\n";
     histogram_figure(sink.pair_relative, 30, "Pairwise composition gap G^CF over active UAV pairs",
-                     "G^CF / |J(base)|  (%)")
+                     "G^CF / |J(base)|  (%)",
+                     std::to_string(pairs.count) + " pairs, " +
+                         fmt("%.1f %% positive, mean ", 100 * pairs.share_positive) +
+                         fmt("%.3f %%, ", pairs.mean) + fmt("median %.3f %%", pairs.median))
         .write_png(fs::path(o.out) / "pair_gap_histogram.png");
     band_figure(mean, lower, upper, "D_r = J(Seq_r) - J(Parallel), mean and 95% CI",
                 "negotiation round r", "D_r (balanced score)")

@@ -273,9 +273,13 @@ inline Image evolution_figure(const Scene& scene,
 inline Image histogram_figure(const std::vector<double>& values,
                               int bins,
                               const std::string& title,
-                              const std::string& xlabel) {
-    Image img(760, 460);
+                              const std::string& xlabel,
+                              const std::string& note) {
+    Image img(760, 480);
     img.draw_text(20, 12, title, colours::black, 2);
+    img.draw_text(80, 455, note, colours::dark_grey);
+    img.draw_text(80, 467, "bars: blue where the bin centre is > 0, orange otherwise; red line: 0",
+                  colours::dark_grey);
     if (values.empty()) {
         img.draw_text(40, 200, "no values", colours::black, 2);
         return img;
@@ -292,9 +296,12 @@ inline Image histogram_figure(const std::vector<double>& values,
         auto k = static_cast<std::size_t>((v - a) / (b - a) * bins);
         count[std::min(k, count.size() - 1)]++;
     }
-    const double top_count = static_cast<double>(*std::max_element(count.begin(), count.end()));
+    // Whole-number ticks: the count axis ends on a multiple of its tick count.
+    const auto peak = *std::max_element(count.begin(), count.end());
+    const int yticks = static_cast<int>(std::clamp<std::size_t>(peak, 1, 5));
+    const double top_count = std::ceil(static_cast<double>(peak) / yticks) * yticks;
     const double l = 80, t = 60, w = 640, h = 320;
-    draw_axes(img, l, t, w, h, a, b, 0, top_count, xlabel, "pairs", 8, 5, "%.3g", "%.0f");
+    draw_axes(img, l, t, w, h, a, b, 0, top_count, xlabel, "pairs", 8, yticks, "%.3g", "%.0f");
     for (int k = 0; k < bins; ++k) {
         const double x0 = l + w * k / bins;
         const double x1 = l + w * (k + 1) / bins;
