@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <list>
 #include <memory>
@@ -721,6 +722,130 @@ inline constexpr double fixed_gain_scale = 0x1p72;
     return static_cast<std::int64_t>(static_cast<double>(gain) * fixed_gain_scale);
 }
 
+//! Combines gain maps into serving power, total power (and optionally its fixed-point sum and
+//! the serving UAV) for cells [0, cells): per cell the maximum of eirp * g over the maps (the
+//! first of equals wins) and the fixed-point sum of the gains; total_q and server are written
+//! when server is not null. 8 cells at a time in vector
+//! lanes; max and integer sums do not depend on the order, so every clone gives the numbers of
+//! the scalar loop exactly.
+template <bool WithServer>
+[[gnu::always_inline]] inline void compose_pass(const float* const* gains,
+                                                std::size_t maps,
+                                                std::size_t cells,
+                                                double eirp_mw,
+                                                double* serving,
+                                                double* total,
+                                                std::int64_t* total_q,
+                                                std::uint16_t* server) noexcept {
+    using Powers = double __attribute__((vector_size(64)));
+    using Sums = std::int64_t __attribute__((vector_size(64)));
+    using Floats = float __attribute__((vector_size(32)));
+    using Words = std::uint32_t __attribute__((vector_size(32)));
+    using WordMask = std::int32_t __attribute__((vector_size(32)));
+    WordMask out_of_range{};  // fixed_gain's range check, once per pass instead of once per gain
+    std::size_t c = 0;
+    for (; c + 8 <= cells; c += 8) {
+        Powers best{};
+        Sums sum{};
+        Sums who{};
+        for (std::size_t i = 0; i < maps; ++i) {
+            Floats g;
+            std::memcpy(&g, gains[i] + c, sizeof(g));
+            const Powers gd = __builtin_convertvector(g, Powers);
+            // Negative or >= 2^-12: as unsigned bits, at least those of 2^-12.
+            out_of_range |= __builtin_bit_cast(Words, g) >= 0x39800000U;
+            const Powers p = gd * eirp_mw;
+            const Sums better = p > best;
+            best = better ? p : best;
+            if constexpr (WithServer) {
+                who = (better & static_cast<std::int64_t>(i)) | (~better & who);
+            }
+            sum += __builtin_convertvector(gd * fixed_gain_scale, Sums);
+        }
+        const Powers t = eirp_mw * __builtin_convertvector(sum, Powers) / fixed_gain_scale;
+        std::memcpy(serving + c, &best, sizeof(best));
+        std::memcpy(total + c, &t, sizeof(t));
+        if constexpr (WithServer) {
+            std::memcpy(total_q + c, &sum, sizeof(sum));
+            for (std::size_t j = 0; j < 8; ++j) {
+                server[c + j] = static_cast<std::uint16_t>(who[j]);
+            }
+        }
+    }
+    for (std::size_t j = 0; j < 8; ++j) {
+        WONDER_ASSERT(out_of_range[j] == 0, "A2G gain within the fixed-point range");
+    }
+    for (; c < cells; ++c) {
+        double best = 0.0;
+        std::int64_t sum = 0;
+        std::uint16_t who = 0;
+        for (std::size_t i = 0; i < maps; ++i) {
+            const float g = gains[i][c];
+            const double p = eirp_mw * static_cast<double>(g);
+            sum += fixed_gain(g);
+            if (p > best) {
+                best = p;
+                who = static_cast<std::uint16_t>(i);
+            }
+        }
+        serving[c] = best;
+        total[c] = eirp_mw * static_cast<double>(sum) / fixed_gain_scale;
+        if constexpr (WithServer) {
+            total_q[c] = sum;
+            server[c] = who;
+        }
+    }
+}
+
+// Clones of compose_pass: AVX-512 with DQ has the double <-> int64 conversions in vector form.
+[[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline void
+compose_pass_avx512(const float* const* gains,
+                    std::size_t maps,
+                    std::size_t cells,
+                    double eirp_mw,
+                    double* serving,
+                    double* total,
+                    std::int64_t* total_q,
+                    std::uint16_t* server) noexcept {
+    if (server != nullptr) {
+        compose_pass<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    } else {
+        compose_pass<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    }
+}
+[[gnu::optimize("fp-contract=off")]] inline void compose_pass_baseline(
+    const float* const* gains,
+    std::size_t maps,
+    std::size_t cells,
+    double eirp_mw,
+    double* serving,
+    double* total,
+    std::int64_t* total_q,
+    std::uint16_t* server) noexcept {
+    if (server != nullptr) {
+        compose_pass<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    } else {
+        compose_pass<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    }
+}
+//! compose_pass for the CPU this runs on.
+inline void compose_dispatch(std::span<const float* const> gains,
+                             std::size_t cells,
+                             double eirp_mw,
+                             double* serving,
+                             double* total,
+                             std::int64_t* total_q,
+                             std::uint16_t* server) noexcept {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) {
+        compose_pass_avx512(gains.data(), gains.size(), cells, eirp_mw, serving, total, total_q,
+                            server);
+    } else {
+        compose_pass_baseline(gains.data(), gains.size(), cells, eirp_mw, serving, total, total_q,
+                              server);
+    }
+}
+
 }  // namespace detail
 
 //! The swarm's received power field over the service cells (`eq:ground_service_metrics`):
@@ -745,25 +870,13 @@ public:
             WONDER_ASSERT(m && m->gain.size() == serving_.size(), "gain map over these cells");
         }
         maps_ = std::move(maps);
-        const std::size_t n = maps_.size();
-        for (std::size_t c = 0; c < serving_.size(); ++c) {
-            double best = 0.0;
-            std::int64_t sum = 0;
-            std::uint16_t who = 0;
-            for (std::size_t i = 0; i < n; ++i) {
-                const float g = maps_[i]->gain[c];
-                const double p = eirp_mw_ * static_cast<double>(g);
-                sum += detail::fixed_gain(g);
-                if (p > best) {
-                    best = p;
-                    who = static_cast<std::uint16_t>(i);
-                }
-            }
-            serving_[c] = best;
-            total_q_[c] = sum;
-            total_[c] = to_mw(sum);
-            server_[c] = who;
+        std::vector<const float*> gains;
+        gains.reserve(maps_.size());
+        for (const auto& m : maps_) {
+            gains.push_back(m->gain.data());
         }
+        detail::compose_dispatch(gains, serving_.size(), eirp_mw_, serving_.data(), total_.data(),
+                                 total_q_.data(), server_.data());
     }
 
     //! Incremental update: UAV `uav` now has gain map `map`; O(cells), plus an O(N) rescan of
@@ -820,20 +933,17 @@ public:
                         std::vector<double>& serving,
                         std::vector<double>& total) {
         const std::size_t cells = maps.empty() ? serving.size() : maps.front()->gain.size();
-        serving.assign(cells, 0.0);
-        total.assign(cells, 0.0);
-        for (std::size_t c = 0; c < cells; ++c) {
-            double best = 0.0;
-            std::int64_t sum = 0;
-            for (const GainMap* m : maps) {
-                WONDER_ASSERT(m->gain.size() == cells, "gain maps over the same cells");
-                const float g = m->gain[c];
-                best = std::max(best, eirp_mw * static_cast<double>(g));
-                sum += detail::fixed_gain(g);
-            }
-            serving[c] = best;
-            total[c] = eirp_mw * static_cast<double>(sum) / detail::fixed_gain_scale;
+        serving.resize(cells);
+        total.resize(cells);
+        // At most a few dozen maps: a small vector of pointers, not worth a scratch argument.
+        std::vector<const float*> gains;
+        gains.reserve(maps.size());
+        for (const GainMap* m : maps) {
+            WONDER_ASSERT(m->gain.size() == cells, "gain maps over the same cells");
+            gains.push_back(m->gain.data());
         }
+        detail::compose_dispatch(gains, cells, eirp_mw, serving.data(), total.data(), nullptr,
+                                 nullptr);
     }
 
     //! Number of service cells.
