@@ -199,6 +199,41 @@ void BM_Field_IncrementalOneMoved(benchmark::State& state) {
         benchmark::DoNotOptimize(compute_metrics(serving, total, 1.0, w.metric_params, scratch));
     }
 }
+// The one-UAV-moved path RadioEnvironment::evaluate takes: only the blocks of cells the moved
+// UAV reaches, before or after, are recomputed against the kept base.
+void BM_Field_IncrementalBlocks(benchmark::State& state) {
+    World& w = world();
+    IncrementalMetrics base;
+    (void)base.assign(w.field.serving(), w.field.total(), 1.0, w.metric_params);
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<std::uint32_t> blocks;
+    for (auto _ : state) {
+        w.field.preview_replace_blocks(3, *w.spare, serving, total, blocks);
+        benchmark::DoNotOptimize(base.update(serving, total, blocks, 1.0));
+    }
+    state.counters["blocks_recomputed"] = static_cast<double>(blocks.size());
+}
+// The scalar baseline of the same work: preview of every cell, then the reference metrics.
+void BM_Field_IncrementalReference(benchmark::State& state) {
+    World& w = world();
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        w.field.preview_replace(3, *w.spare, serving, total);
+        benchmark::DoNotOptimize(
+            compute_metrics_reference(serving, total, 1.0, w.metric_params, scratch));
+    }
+}
+void BM_Field_MetricsReference(benchmark::State& state) {
+    World& w = world();
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(compute_metrics_reference(w.field.serving(), w.field.total(), 1.0,
+                                                           w.metric_params, scratch));
+    }
+}
 void BM_Field_MetricsOnly(benchmark::State& state) {
     World& w = world();
     std::vector<double> scratch;
@@ -210,6 +245,9 @@ void BM_Field_MetricsOnly(benchmark::State& state) {
 BENCHMARK(BM_Field_FullRecompute)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalOneMoved)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_IncrementalBlocks)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_IncrementalReference)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_MetricsReference)->Unit(benchmark::kMillisecond);
 
 void BM_Cache_Hit(benchmark::State& state) {
     World& w = world();

@@ -223,3 +223,56 @@ TEST_CASE("fast metrics match the reference on fields of a procedural city") {
         }
     }
 }
+
+TEST_CASE("incremental metrics of one UAV moved match full recomputation") {
+    const Scene scene = testing::small_city(4);
+    const EmbreeScene tracer(scene.mesh);
+    ThreadPool pool(2);
+    const ServiceCells cells(scene.grid, scene.ground_z);
+    const GainMapBuilder builder(scene, tracer, cells, pool);
+    const Lattice lattice(scene);
+    Rng rng(derive_seed(7, 6));
+    std::vector<std::shared_ptr<const GainMap>> maps;
+    while (maps.size() < 16) {
+        const LatticePoint q{static_cast<std::int32_t>(rng.below(lattice.nx())),
+                             static_cast<std::int32_t>(rng.below(lattice.ny()))};
+        if (lattice.feasible(q)) {
+            maps.push_back(std::make_shared<const GainMap>(builder.build(lattice.position(q))));
+        }
+    }
+    MetricParams p;
+    p.noise_mw = builder.params().noise_mw();
+    for (const SinrMetric mu2 : {SinrMetric::mean_sinr_db, SinrMetric::rate_p5}) {
+        p.mu2 = mu2;
+        RadioField field(cells.size(), builder.params().eirp_mw());
+        field.assign({maps.begin(), maps.begin() + 10});
+        IncrementalMetrics incremental;
+        const Metrics base = incremental.assign(field.serving(), field.total(), 1.0, p);
+        const Metrics full_base = compute_metrics(field.serving(), field.total(), 1.0, p);
+        CHECK(base.raw == full_base.raw);  // assign is compute_metrics exactly
+        CHECK(base.score == full_base.score);
+        std::vector<double> serving;
+        std::vector<double> total;
+        std::vector<std::uint32_t> blocks;
+        std::vector<double> full_serving;
+        std::vector<double> full_total;
+        for (std::size_t uav = 0; uav < 10; ++uav) {
+            for (std::size_t spare = 10; spare < maps.size(); ++spare) {
+                CAPTURE(uav);
+                CAPTURE(spare);
+                field.preview_replace_blocks(uav, *maps[spare], serving, total, blocks);
+                field.preview_replace(uav, *maps[spare], full_serving, full_total);
+                for (const std::uint32_t b : blocks) {
+                    for (std::size_t c = std::size_t{b} * 8;
+                         c < std::min(cells.size(), std::size_t{b} * 8 + 8); ++c) {
+                        REQUIRE(serving[c] == full_serving[c]);
+                        REQUIRE(total[c] == full_total[c]);
+                    }
+                }
+                const Metrics inc = incremental.update(serving, total, blocks, 0.5);
+                check_same(inc, compute_metrics(full_serving, full_total, 0.5, p));
+                check_same(inc, compute_metrics_reference(full_serving, full_total, 0.5, p));
+            }
+        }
+    }
+}

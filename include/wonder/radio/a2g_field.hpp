@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -907,21 +908,44 @@ public:
         for (std::size_t c = 0; c < serving_.size(); ++c) {
             total[c] = to_mw(total_q_[c] + detail::fixed_gain(map.gain[c]) -
                              detail::fixed_gain(old.gain[c]));
-            const double p = eirp_mw_ * static_cast<double>(map.gain[c]);
-            if (server_[c] == uav) {
-                if (p > serving_[c]) {
-                    serving[c] = p;
-                } else {
-                    double best = 0.0;
-                    for (std::size_t i = 0; i < maps_.size(); ++i) {
-                        const double q =
-                            i == uav ? p : eirp_mw_ * static_cast<double>(maps_[i]->gain[c]);
-                        best = std::max(best, q);
-                    }
-                    serving[c] = best;
-                }
-            } else {
-                serving[c] = std::max(serving_[c], p);
+            serving[c] = preview_serving(c, uav, eirp_mw_ * static_cast<double>(map.gain[c]));
+        }
+    }
+
+    //! preview_replace restricted to where it can differ from this field: lists in `blocks`
+    //! (ascending) the blocks of 8 cells (cell c in block c / 8) where UAV uav's current map or
+    //! `map` is nonzero, and writes the previewed serving and total power of those blocks only;
+    //! other entries of serving and total are left as they are. Same numbers as
+    //! preview_replace where written. With IncrementalMetrics this is the one-UAV-moved path.
+    void preview_replace_blocks(std::size_t uav,
+                                const GainMap& map,
+                                std::vector<double>& serving,
+                                std::vector<double>& total,
+                                std::vector<std::uint32_t>& blocks) const {
+        WONDER_ASSERT(uav < maps_.size(), "UAV index within the field");
+        WONDER_ASSERT(map.gain.size() == serving_.size(), "gain map over these cells");
+        constexpr std::size_t block = 8;
+        const std::size_t n = serving_.size();
+        serving.resize(n);
+        total.resize(n);
+        blocks.clear();
+        const float* fresh = map.gain.data();
+        const float* old = maps_[uav]->gain.data();
+        for (std::size_t c0 = 0; c0 < n; c0 += block) {
+            const std::size_t end = std::min(n, c0 + block);
+            std::uint32_t any = 0;
+            for (std::size_t c = c0; c < end; ++c) {
+                any |=
+                    std::bit_cast<std::uint32_t>(fresh[c]) | std::bit_cast<std::uint32_t>(old[c]);
+            }
+            if (any == 0) {
+                continue;  // both gains are +0 in every cell: the block keeps its power
+            }
+            blocks.push_back(static_cast<std::uint32_t>(c0 / block));
+            for (std::size_t c = c0; c < end; ++c) {
+                total[c] =
+                    to_mw(total_q_[c] + detail::fixed_gain(fresh[c]) - detail::fixed_gain(old[c]));
+                serving[c] = preview_serving(c, uav, eirp_mw_ * static_cast<double>(fresh[c]));
             }
         }
     }
@@ -962,6 +986,22 @@ public:
 private:
     [[nodiscard]] double to_mw(std::int64_t q) const noexcept {
         return eirp_mw_ * static_cast<double>(q) / detail::fixed_gain_scale;
+    }
+
+    //! Serving power of cell c when UAV uav's power there becomes p.
+    [[nodiscard]] double preview_serving(std::size_t c, std::size_t uav, double p) const noexcept {
+        if (server_[c] != uav) {
+            return std::max(serving_[c], p);
+        }
+        if (p > serving_[c]) {
+            return p;
+        }
+        double best = 0.0;
+        for (std::size_t i = 0; i < maps_.size(); ++i) {
+            const double q = i == uav ? p : eirp_mw_ * static_cast<double>(maps_[i]->gain[c]);
+            best = std::max(best, q);
+        }
+        return best;
     }
 
     void update_server(std::size_t c, std::size_t uav, double p) {

@@ -322,6 +322,44 @@ struct MetricConstants {
     double rate_per_ln;  //!< B / ln 2
 };
 
+//! One block of 8 cells: the values that enter the sums (zero in lanes that are not valid).
+struct CellValues {
+    Lanes db;
+    Lanes rate;
+    Lanes interference;
+    LaneMask covered;
+    LaneMask sinr_ok;
+    LaneMask zero;
+};
+
+//! The values of cells sp[0..8), tp[0..8); lanes where `valid` is 0 give zeros.
+[[gnu::always_inline]] inline void cell_values(const double* sp,
+                                               const double* tp,
+                                               const LaneMask& valid,
+                                               const MetricConstants& k,
+                                               CellValues& v) noexcept {
+    Lanes s;
+    Lanes t;
+    std::memcpy(&s, sp, sizeof(s));
+    std::memcpy(&t, tp, sizeof(t));
+    const Lanes diff = t - s;
+    const Lanes interference = diff > 0.0 ? diff : Lanes{};
+    const Lanes sinr = s / (interference + k.noise);
+    v.covered = valid & (s >= k.coverage_mw);
+    v.sinr_ok = valid & (sinr >= k.sinr_min);
+    // Below floor_sinr the floor wins; clamping there keeps the logarithm's argument normal.
+    Lanes cell_db = sinr > k.floor_sinr ? sinr : Lanes{} + k.floor_sinr;
+    lanes_log(cell_db);
+    cell_db *= k.db_per_ln;
+    const Lanes clamped_db = cell_db > k.floor_db ? cell_db : Lanes{} + k.floor_db;
+    v.db = valid ? clamped_db : Lanes{};
+    Lanes rate = sinr + 1.0;
+    lanes_log(rate);
+    v.rate = valid ? rate * k.rate_per_ln : Lanes{};
+    v.zero = valid & (v.rate == 0.0);
+    v.interference = valid ? interference : Lanes{};
+}
+
 //! Lane-wise accumulators of the pass over the cells.
 struct MetricLanes {
     Lanes db{};
@@ -334,68 +372,88 @@ struct MetricLanes {
     Lanes min_pos = Lanes{} + std::numeric_limits<double>::infinity();
     Lanes max_rate{};
 
-    //! Adds 8 cells (lanes where `valid` is 0 add nothing) and writes their rates to `out`.
-    [[gnu::always_inline]] void add(const double* sp,
-                                    const double* tp,
-                                    const LaneMask& valid,
-                                    const MetricConstants& k,
-                                    double* out) noexcept {
-        Lanes s;
-        Lanes t;
-        std::memcpy(&s, sp, sizeof(s));
-        std::memcpy(&t, tp, sizeof(t));
-        const Lanes diff = t - s;
-        const Lanes interference = diff > 0.0 ? diff : Lanes{};
-        const Lanes sinr = s / (interference + k.noise);
-        covered -= valid & (s >= k.coverage_mw);
-        sinr_ok -= valid & (sinr >= k.sinr_min);
-        // Below floor_sinr the floor wins; clamping there keeps the logarithm's argument normal.
-        Lanes cell_db = sinr > k.floor_sinr ? sinr : Lanes{} + k.floor_sinr;
-        lanes_log(cell_db);
-        cell_db *= k.db_per_ln;
-        const Lanes clamped_db = cell_db > k.floor_db ? cell_db : Lanes{} + k.floor_db;
-        db += valid ? clamped_db : Lanes{};
-        Lanes rate = sinr + 1.0;
-        lanes_log(rate);
-        rate = valid ? rate * k.rate_per_ln : Lanes{};
-        zero -= valid & (rate == 0.0);
-        rate_sum += rate;
-        rate2_sum += rate * rate;
-        interference_sum += valid ? interference : Lanes{};
-        min_pos = ((rate > 0.0) & (rate < min_pos)) ? rate : min_pos;
-        max_rate = rate > max_rate ? rate : max_rate;
-        std::memcpy(out, &rate, sizeof(rate));
+    [[gnu::always_inline]] void add(const CellValues& v) noexcept {
+        db += v.db;
+        rate_sum += v.rate;
+        rate2_sum += v.rate * v.rate;
+        interference_sum += v.interference;
+        covered -= v.covered;  // masks are -1 where true
+        sinr_ok -= v.sinr_ok;
+        zero -= v.zero;
+        min_pos = ((v.rate > 0.0) & (v.rate < min_pos)) ? v.rate : min_pos;
+        max_rate = v.rate > max_rate ? v.rate : max_rate;
+    }
+    //! Takes back cells added before (for differences; leaves min_pos and max_rate alone).
+    [[gnu::always_inline]] void remove(const CellValues& v) noexcept {
+        db -= v.db;
+        rate_sum -= v.rate;
+        rate2_sum -= v.rate * v.rate;
+        interference_sum -= v.interference;
+        covered += v.covered;
+        sinr_ok += v.sinr_ok;
+        zero += v.zero;
     }
 };
 
-//! One pass: per-cell SINR, the dB value and the rate, summed lane-wise; rates go to `rates`.
-//! Cells are processed 8 at a time; the last partial block is padded and its lanes masked out.
-[[gnu::always_inline]] inline MetricSums metric_pass(const double* serving,
-                                                     const double* total,
-                                                     std::size_t n,
-                                                     const MetricConstants& k,
-                                                     double* rates) noexcept {
-    MetricLanes acc;
-    const LaneMask all = LaneMask{} - 1;
-    std::size_t c = 0;
-    for (; c + lane_count <= n; c += lane_count) {
-        acc.add(serving + c, total + c, all, k, rates + c);
+//! Per-cell values of a base field, kept by IncrementalMetrics (null when not kept).
+struct CellStore {
+    double* db = nullptr;
+    double* interference = nullptr;
+    std::uint8_t* flags = nullptr;  //!< bit 0 covered, bit 1 SINR ok, bit 2 zero rate
+};
+
+[[gnu::always_inline]] inline void store_cells(const CellValues& v,
+                                               std::size_t c,
+                                               std::size_t count,
+                                               const CellStore& out) noexcept {
+    for (std::size_t j = 0; j < count; ++j) {
+        out.db[c + j] = v.db[j];
+        out.interference[c + j] = v.interference[j];
+        out.flags[c + j] =
+            static_cast<std::uint8_t>((v.covered[j] != 0 ? 1U : 0U) |
+                                      (v.sinr_ok[j] != 0 ? 2U : 0U) | (v.zero[j] != 0 ? 4U : 0U));
     }
-    if (c < n) {
-        alignas(64) double s[lane_count] = {};
-        alignas(64) double t[lane_count] = {};
-        alignas(64) double r[lane_count] = {};
-        LaneMask valid{};
-        for (std::size_t j = 0; c + j < n; ++j) {
-            s[j] = serving[c + j];
-            t[j] = total[c + j];
-            valid[j] = -1;
-        }
-        acc.add(s, t, valid, k, r);
-        for (std::size_t j = 0; c + j < n; ++j) {
-            rates[c + j] = r[j];
-        }
+}
+
+//! The values of cells [c, c + count) as stored by store_cells (rates from `rates`).
+[[gnu::always_inline]] inline void load_cells(const double* rates,
+                                              std::size_t c,
+                                              std::size_t count,
+                                              const CellStore& in,
+                                              CellValues& v) noexcept {
+    v = CellValues{};
+    for (std::size_t j = 0; j < count; ++j) {
+        v.db[j] = in.db[c + j];
+        v.rate[j] = rates[c + j];
+        v.interference[j] = in.interference[c + j];
+        const std::uint8_t f = in.flags[c + j];
+        v.covered[j] = (f & 1U) != 0 ? -1 : 0;
+        v.sinr_ok[j] = (f & 2U) != 0 ? -1 : 0;
+        v.zero[j] = (f & 4U) != 0 ? -1 : 0;
     }
+}
+
+//! Cells [c, c + count < 8) padded to a full block.
+[[gnu::always_inline]] inline void partial_values(const double* serving,
+                                                  const double* total,
+                                                  std::size_t c,
+                                                  std::size_t count,
+                                                  const MetricConstants& k,
+                                                  CellValues& v) noexcept {
+    alignas(64) double s[lane_count] = {};
+    alignas(64) double t[lane_count] = {};
+    for (std::size_t j = 0; j < count; ++j) {
+        s[j] = serving[c + j];
+        t[j] = total[c + j];
+    }
+    LaneMask valid{};
+    for (std::size_t j = 0; j < count; ++j) {
+        valid[j] = -1;
+    }
+    cell_values(s, t, valid, k, v);
+}
+
+[[gnu::always_inline]] inline MetricSums reduce_lanes(const MetricLanes& acc) noexcept {
     MetricSums out;
     out.min_positive_rate = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < lane_count; ++j) {  // lane 0 first: a fixed order
@@ -412,29 +470,144 @@ struct MetricLanes {
     return out;
 }
 
+//! One pass: per-cell SINR, the dB value and the rate, summed lane-wise; rates go to `rates`,
+//! the other per-cell values to `store` when it is set. Cells are processed 8 at a time; the
+//! last partial block is padded and its lanes masked out.
+[[gnu::always_inline]] inline MetricSums metric_pass(const double* serving,
+                                                     const double* total,
+                                                     std::size_t n,
+                                                     const MetricConstants& k,
+                                                     double* rates,
+                                                     const CellStore& store = {}) noexcept {
+    MetricLanes acc;
+    CellValues v;
+    const LaneMask all = LaneMask{} - 1;
+    std::size_t c = 0;
+    for (; c + lane_count <= n; c += lane_count) {
+        cell_values(serving + c, total + c, all, k, v);
+        acc.add(v);
+        std::memcpy(rates + c, &v.rate, sizeof(v.rate));
+        if (store.db != nullptr) {
+            store_cells(v, c, lane_count, store);
+        }
+    }
+    if (c < n) {
+        partial_values(serving, total, c, n - c, k, v);
+        acc.add(v);
+        for (std::size_t j = 0; c + j < n; ++j) {
+            rates[c + j] = v.rate[j];
+        }
+        if (store.db != nullptr) {
+            store_cells(v, c, n - c, store);
+        }
+    }
+    return reduce_lanes(acc);
+}
+
+//! The change of the sums when the blocks of 8 cells listed in `blocks` (ascending) change from
+//! the stored base values to those of (serving, total); their new rates go to `rates`.
+[[gnu::always_inline]] inline MetricSums metric_delta_pass(const double* serving,
+                                                           const double* total,
+                                                           std::size_t n,
+                                                           const std::uint32_t* blocks,
+                                                           std::size_t block_count,
+                                                           const MetricConstants& k,
+                                                           const double* base_rates,
+                                                           const CellStore& base,
+                                                           double* rates) noexcept {
+    MetricLanes acc;
+    CellValues fresh;
+    CellValues old;
+    for (std::size_t b = 0; b < block_count; ++b) {
+        const std::size_t c = std::size_t{blocks[b]} * lane_count;
+        const std::size_t count = std::min(lane_count, n - c);
+        if (count == lane_count) {
+            cell_values(serving + c, total + c, LaneMask{} - 1, k, fresh);
+        } else {
+            partial_values(serving, total, c, count, k, fresh);
+        }
+        load_cells(base_rates, c, count, base, old);
+        acc.add(fresh);
+        acc.remove(old);
+        for (std::size_t j = 0; j < count; ++j) {
+            rates[c + j] = fresh.rate[j];
+        }
+    }
+    return reduce_lanes(acc);
+}
+
 [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx512(
     const double* serving,
     const double* total,
     std::size_t n,
     const MetricConstants& k,
-    double* rates) noexcept {
-    return metric_pass(serving, total, n, k, rates);
+    double* rates,
+    const CellStore& store = {}) noexcept {
+    return metric_pass(serving, total, n, k, rates, store);
 }
 [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx2(
     const double* serving,
     const double* total,
     std::size_t n,
     const MetricConstants& k,
-    double* rates) noexcept {
-    return metric_pass(serving, total, n, k, rates);
+    double* rates,
+    const CellStore& store = {}) noexcept {
+    return metric_pass(serving, total, n, k, rates, store);
 }
 [[gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_baseline(
     const double* serving,
     const double* total,
     std::size_t n,
     const MetricConstants& k,
+    double* rates,
+    const CellStore& store = {}) noexcept {
+    return metric_pass(serving, total, n, k, rates, store);
+}
+
+[[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums
+metric_delta_pass_avx512(const double* serving,
+                         const double* total,
+                         std::size_t n,
+                         const std::uint32_t* blocks,
+                         std::size_t block_count,
+                         const MetricConstants& k,
+                         const double* base_rates,
+                         const CellStore& base,
+                         double* rates) noexcept {
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+}
+[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_avx2(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const std::uint32_t* blocks,
+    std::size_t block_count,
+    const MetricConstants& k,
+    const double* base_rates,
+    const CellStore& base,
     double* rates) noexcept {
-    return metric_pass(serving, total, n, k, rates);
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+}
+[[gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_baseline(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const std::uint32_t* blocks,
+    std::size_t block_count,
+    const MetricConstants& k,
+    const double* base_rates,
+    const CellStore& base,
+    double* rates) noexcept {
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+}
+
+//! 2 with AVX-512F, 1 with AVX2, else 0; asked once.
+[[nodiscard]] inline int simd_level() noexcept {
+    static const int level = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx512f") ? 2 : (__builtin_cpu_supports("avx2") ? 1 : 0);
+    }();
+    return level;
 }
 
 //! The pass for the CPU this runs on.
@@ -442,15 +615,38 @@ inline MetricSums metric_pass_dispatch(const double* serving,
                                        const double* total,
                                        std::size_t n,
                                        const MetricConstants& k,
-                                       double* rates) noexcept {
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx512f")) {
-        return metric_pass_avx512(serving, total, n, k, rates);
+                                       double* rates,
+                                       const CellStore& store = {}) noexcept {
+    switch (simd_level()) {
+        case 2:
+            return metric_pass_avx512(serving, total, n, k, rates, store);
+        case 1:
+            return metric_pass_avx2(serving, total, n, k, rates, store);
+        default:
+            return metric_pass_baseline(serving, total, n, k, rates, store);
     }
-    if (__builtin_cpu_supports("avx2")) {
-        return metric_pass_avx2(serving, total, n, k, rates);
+}
+
+//! The delta pass for the CPU this runs on.
+inline MetricSums metric_delta_dispatch(const double* serving,
+                                        const double* total,
+                                        std::size_t n,
+                                        std::span<const std::uint32_t> blocks,
+                                        const MetricConstants& k,
+                                        const double* base_rates,
+                                        const CellStore& base,
+                                        double* rates) noexcept {
+    switch (simd_level()) {
+        case 2:
+            return metric_delta_pass_avx512(serving, total, n, blocks.data(), blocks.size(), k,
+                                            base_rates, base, rates);
+        case 1:
+            return metric_delta_pass_avx2(serving, total, n, blocks.data(), blocks.size(), k,
+                                          base_rates, base, rates);
+        default:
+            return metric_delta_pass_baseline(serving, total, n, blocks.data(), blocks.size(), k,
+                                              base_rates, base, rates);
     }
-    return metric_pass_baseline(serving, total, n, k, rates);
 }
 
 //! The k-th smallest (0-based) positive value of v, which holds non-negative doubles with
@@ -494,6 +690,47 @@ inline MetricSums metric_pass_dispatch(const double* serving,
 
 }  // namespace detail
 
+namespace detail {
+
+[[nodiscard]] inline MetricConstants metric_constants(const MetricParams& params) {
+    return {.coverage_mw = std::pow(10.0, params.coverage_threshold_dbm / 10.0),
+            .sinr_min = std::pow(10.0, params.sinr_threshold_db / 10.0),
+            .floor_db = params.sinr_floor_db,
+            .floor_sinr = std::max(std::numeric_limits<double>::min(),
+                                   std::pow(10.0, params.sinr_floor_db / 10.0)),
+            .noise = params.noise_mw,
+            .db_per_ln = 10.0 / std::numbers::ln10,
+            .rate_per_ln = params.bandwidth_hz / std::numbers::ln2};
+}
+
+//! Metrics from the sums of a pass over n > 0 cells; `rates` holds every cell's rate (reordered
+//! when the percentile needs a selection).
+[[nodiscard]] inline Metrics finish_metrics(const MetricSums& sums,
+                                            std::size_t n,
+                                            double connectivity,
+                                            const MetricParams& params,
+                                            std::span<double> rates) {
+    Metrics m;
+    m.cells = n;
+    m.raw[5] = connectivity;
+    const double inv = 1.0 / static_cast<double>(n);
+    m.mean_sinr_db = sums.db * inv;
+    const std::size_t at = p5_rank(n);
+    m.rate_p5 = sums.zero_rates > at ? 0.0
+                                     : select_positive(rates, at - sums.zero_rates,
+                                                       sums.min_positive_rate, sums.max_rate);
+    m.raw[0] = static_cast<double>(sums.covered) * inv;
+    m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : m.rate_p5;
+    m.raw[2] = static_cast<double>(sums.sinr_ok) * inv;
+    m.raw[3] = sums.rate * inv;
+    m.raw[4] = sums.rate2 > 0.0 ? (m.raw[3] * m.raw[3]) / (sums.rate2 * inv) : 0.0;
+    m.raw[6] = sums.interference * inv;
+    normalise(m, params);
+    return m;
+}
+
+}  // namespace detail
+
 //! Computes mu_1..mu_7 over the cells from serving and total power (mW) and connectivity C.
 //! `scratch` holds the per-cell rates for the percentile (reused to avoid allocation).
 //! Throws wonder::Error when the arrays differ in length; an empty cell set gives zeros.
@@ -513,36 +750,11 @@ inline MetricSums metric_pass_dispatch(const double* serving,
     if (n == 0) {
         return detail::empty_metrics(connectivity, params);
     }
-    const detail::MetricConstants k{
-        .coverage_mw = std::pow(10.0, params.coverage_threshold_dbm / 10.0),
-        .sinr_min = std::pow(10.0, params.sinr_threshold_db / 10.0),
-        .floor_db = params.sinr_floor_db,
-        .floor_sinr = std::max(std::numeric_limits<double>::min(),
-                               std::pow(10.0, params.sinr_floor_db / 10.0)),
-        .noise = params.noise_mw,
-        .db_per_ln = 10.0 / std::numbers::ln10,
-        .rate_per_ln = params.bandwidth_hz / std::numbers::ln2};
     scratch.resize(n);
+    const detail::MetricConstants k = detail::metric_constants(params);
     const detail::MetricSums sums =
         detail::metric_pass_dispatch(serving_mw.data(), total_mw.data(), n, k, scratch.data());
-    Metrics m;
-    m.cells = n;
-    m.raw[5] = connectivity;
-    const double inv = 1.0 / static_cast<double>(n);
-    m.mean_sinr_db = sums.db * inv;
-    const std::size_t at = detail::p5_rank(n);
-    m.rate_p5 = sums.zero_rates > at
-                    ? 0.0
-                    : detail::select_positive(scratch, at - sums.zero_rates, sums.min_positive_rate,
-                                              sums.max_rate);
-    m.raw[0] = static_cast<double>(sums.covered) * inv;
-    m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : m.rate_p5;
-    m.raw[2] = static_cast<double>(sums.sinr_ok) * inv;
-    m.raw[3] = sums.rate * inv;
-    m.raw[4] = sums.rate2 > 0.0 ? (m.raw[3] * m.raw[3]) / (sums.rate2 * inv) : 0.0;
-    m.raw[6] = sums.interference * inv;
-    normalise(m, params);
-    return m;
+    return detail::finish_metrics(sums, n, connectivity, params, scratch);
 }
 //! Convenience overload with its own scratch buffer.
 [[nodiscard]] inline Metrics compute_metrics(std::span<const double> serving_mw,
@@ -552,6 +764,106 @@ inline MetricSums metric_pass_dispatch(const double* serving,
     std::vector<double> scratch;
     return compute_metrics(serving_mw, total_mw, connectivity, params, scratch);
 }
+
+//! Metrics of a base field with its per-cell values kept, so that a field differing from it only
+//! in some blocks of 8 cells (one UAV moved: RadioField::preview_replace_blocks lists them) gets
+//! its metrics by recomputing those blocks alone: the base sums plus the blocks' differences.
+//! assign() gives exactly compute_metrics; update() gives compute_metrics of the changed field to
+//! within the rounding of those few additions (1e-12 relative, the fractions exactly; tested).
+class IncrementalMetrics {
+public:
+    //! Block size, in cells, of the blocks update() takes.
+    static constexpr std::size_t block = detail::lane_count;
+
+    //! Metrics of the base field (serving, total), which is kept.
+    Metrics assign(std::span<const double> serving_mw,
+                   std::span<const double> total_mw,
+                   double connectivity,
+                   const MetricParams& params) {
+        detail::check_metric_inputs(serving_mw, total_mw);
+        params_ = params;
+        k_ = detail::metric_constants(params);
+        n_ = serving_mw.size();
+        if (n_ == 0) {
+            return detail::empty_metrics(connectivity, params);
+        }
+        rates_.resize(n_);
+        db_.resize(n_);
+        interference_.resize(n_);
+        flags_.resize(n_);
+        base_ = detail::metric_pass_dispatch(serving_mw.data(), total_mw.data(), n_, k_,
+                                             rates_.data(), store());
+        scratch_.assign(rates_.begin(), rates_.end());
+        return detail::finish_metrics(base_, n_, connectivity, params_, scratch_);
+    }
+
+    //! Metrics of the field that equals the base outside the listed blocks (ascending block
+    //! indices, cell c in block c / block) and (serving, total) inside them; entries of
+    //! serving and total outside those blocks are not read.
+    Metrics update(std::span<const double> serving_mw,
+                   std::span<const double> total_mw,
+                   std::span<const std::uint32_t> blocks,
+                   double connectivity) {
+        if (serving_mw.size() != n_ || total_mw.size() != n_) {
+            wonder::detail::fail(ErrorCode::invalid_input,
+                                 "incremental metrics: ", serving_mw.size(), " serving and ",
+                                 total_mw.size(), " total powers for a base of ", n_, " cells");
+        }
+        if (n_ == 0) {
+            return detail::empty_metrics(connectivity, params_);
+        }
+        fresh_rates_.resize(n_);
+        const detail::MetricSums d =
+            detail::metric_delta_dispatch(serving_mw.data(), total_mw.data(), n_, blocks, k_,
+                                          rates_.data(), store(), fresh_rates_.data());
+        detail::MetricSums sums = base_;
+        sums.db += d.db;
+        sums.rate += d.rate;
+        sums.rate2 += d.rate2;
+        sums.interference += d.interference;
+        // Unsigned wrap-around adds the (possibly negative) count differences exactly.
+        sums.covered += d.covered;
+        sums.sinr_ok += d.sinr_ok;
+        sums.zero_rates += d.zero_rates;
+        if (sums.zero_rates <= detail::p5_rank(n_)) {
+            // The percentile needs every rate: the base's with the changed blocks replaced.
+            scratch_.assign(rates_.begin(), rates_.end());
+            for (const std::uint32_t b : blocks) {
+                const std::size_t c = std::size_t{b} * block;
+                const std::size_t end = std::min(n_, c + block);
+                std::copy(fresh_rates_.begin() + static_cast<std::ptrdiff_t>(c),
+                          fresh_rates_.begin() + static_cast<std::ptrdiff_t>(end),
+                          scratch_.begin() + static_cast<std::ptrdiff_t>(c));
+            }
+            sums.min_positive_rate = std::numeric_limits<double>::infinity();
+            sums.max_rate = 0.0;
+            for (const double r : scratch_) {
+                if (r > 0.0) {
+                    sums.min_positive_rate = std::min(sums.min_positive_rate, r);
+                    sums.max_rate = std::max(sums.max_rate, r);
+                }
+            }
+        }
+        return detail::finish_metrics(sums, n_, connectivity, params_, scratch_);
+    }
+
+    //! Number of cells of the base.
+    [[nodiscard]] std::size_t size() const noexcept { return n_; }
+
+private:
+    detail::CellStore store() noexcept { return {db_.data(), interference_.data(), flags_.data()}; }
+
+    MetricParams params_;
+    detail::MetricConstants k_{};
+    std::size_t n_ = 0;
+    detail::MetricSums base_;
+    std::vector<double> rates_;
+    std::vector<double> db_;
+    std::vector<double> interference_;
+    std::vector<std::uint8_t> flags_;
+    std::vector<double> fresh_rates_;
+    std::vector<double> scratch_;
+};
 
 }  // namespace wonder::radio
 

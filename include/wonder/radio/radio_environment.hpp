@@ -18,7 +18,8 @@
 //!
 //! Speed: gain maps come from an LRU cache keyed by lattice point; link budgets from a pair
 //! cache; a plan that moves one UAV is evaluated incrementally against the base field (no
-//! N-map recomputation), which gives the same numbers as full recomputation to rounding.
+//! N-map recomputation; only the blocks of cells the moved UAV reaches are recomputed, see
+//! IncrementalMetrics), which gives the same numbers as full recomputation to rounding.
 #ifndef WONDER_RADIO_RADIO_ENVIRONMENT_HPP
 #define WONDER_RADIO_RADIO_ENVIRONMENT_HPP
 
@@ -113,8 +114,8 @@ public:
             maps.push_back(cache_->get(lattice_->position(p)));
         }
         field_.assign(std::move(maps));
-        base_metrics_ = compute_metrics(field_.serving(), field_.total(), network_.connectivity,
-                                        params_.metrics, scratch_rates_);
+        base_metrics_ = incremental_.assign(field_.serving(), field_.total(), network_.connectivity,
+                                            params_.metrics);
     }
 
     // ---- Environment ----------------------------------------------------------------------
@@ -180,17 +181,20 @@ public:
         }
         if (moved == 1) {
             const auto map = cache_->get(lattice_->position(terminal[which]));
-            field_.preview_replace(which, *map, scratch_serving_, scratch_total_);
-        } else {
-            std::vector<std::shared_ptr<const GainMap>> held;
-            std::vector<const GainMap*> maps;
-            held.reserve(terminal.size());
-            for (const auto& p : terminal) {
-                held.push_back(cache_->get(lattice_->position(p)));
-                maps.push_back(held.back().get());
-            }
-            RadioField::compose(maps, params_.a2g.eirp_mw(), scratch_serving_, scratch_total_);
+            // Only blocks of cells the moved UAV reaches (before or after) change.
+            field_.preview_replace_blocks(which, *map, scratch_serving_, scratch_total_,
+                                          scratch_blocks_);
+            return incremental_.update(scratch_serving_, scratch_total_, scratch_blocks_,
+                                       terminal_c);
         }
+        std::vector<std::shared_ptr<const GainMap>> held;
+        std::vector<const GainMap*> maps;
+        held.reserve(terminal.size());
+        for (const auto& p : terminal) {
+            held.push_back(cache_->get(lattice_->position(p)));
+            maps.push_back(held.back().get());
+        }
+        RadioField::compose(maps, params_.a2g.eirp_mw(), scratch_serving_, scratch_total_);
         return compute_metrics(scratch_serving_, scratch_total_, terminal_c, params_.metrics,
                                scratch_rates_);
     }
@@ -307,6 +311,8 @@ private:
     A2aNetwork network_;
     RadioField field_;
     Metrics base_metrics_;
+    IncrementalMetrics incremental_;
+    std::vector<std::uint32_t> scratch_blocks_;
     double last_min_connectivity_ = 1.0;
     std::vector<double> scratch_serving_;
     std::vector<double> scratch_total_;
