@@ -421,6 +421,19 @@ struct CellStore {
                                               std::size_t count,
                                               const CellStore& in,
                                               CellValues& v) noexcept {
+    if (count == lane_count) {
+        std::memcpy(&v.db, in.db + c, sizeof(v.db));
+        std::memcpy(&v.rate, rates + c, sizeof(v.rate));
+        std::memcpy(&v.interference, in.interference + c, sizeof(v.interference));
+        LaneMask f;
+        for (std::size_t j = 0; j < lane_count; ++j) {
+            f[j] = in.flags[c + j];
+        }
+        v.covered = -(f & 1);
+        v.sinr_ok = -((f >> 1) & 1);
+        v.zero = -((f >> 2) & 1);
+        return;
+    }
     v = CellValues{};
     for (std::size_t j = 0; j < count; ++j) {
         v.db[j] = in.db[c + j];
