@@ -5,8 +5,11 @@
 // - reflection legs: Embree's rtcOccluded1M stream vs coherent 16-ray packets;
 // - one gain map: direct + ground only, with first-order wall reflections, and the naive image
 //   method (every face against every cell);
-// - ten gain maps to the seven metrics: full recomputation vs the incremental one-UAV update;
+// - ten gain maps to the seven metrics: full recomputation vs the incremental one-UAV update
+//   (RadioField::preview_replace_blocks + IncrementalMetrics), each against its scalar
+//   baseline (cell-by-cell combination, compute_metrics_reference);
 // - the gain-map cache: hit vs miss.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -189,6 +192,36 @@ void BM_Field_FullRecompute(benchmark::State& state) {
         benchmark::DoNotOptimize(compute_metrics(serving, total, 1.0, w.metric_params, scratch));
     }
 }
+// The scalar baseline of the same work: cell by cell over the maps (the loop RadioField used
+// before it was vectorised), then the reference metrics.
+void BM_Field_FullRecomputeReference(benchmark::State& state) {
+    World& w = world();
+    std::vector<const GainMap*> maps;
+    for (const auto& m : w.maps) {
+        maps.push_back(m.get());
+    }
+    maps[3] = w.spare.get();
+    const double eirp = w.builder.params().eirp_mw();
+    const std::size_t cells = w.cells.size();
+    std::vector<double> serving(cells);
+    std::vector<double> total(cells);
+    std::vector<double> scratch;
+    for (auto _ : state) {
+        for (std::size_t c = 0; c < cells; ++c) {
+            double best = 0.0;
+            std::int64_t sum = 0;
+            for (const GainMap* m : maps) {
+                const float g = m->gain[c];
+                best = std::max(best, eirp * static_cast<double>(g));
+                sum += radio::detail::fixed_gain(g);
+            }
+            serving[c] = best;
+            total[c] = eirp * static_cast<double>(sum) / radio::detail::fixed_gain_scale;
+        }
+        benchmark::DoNotOptimize(
+            compute_metrics_reference(serving, total, 1.0, w.metric_params, scratch));
+    }
+}
 void BM_Field_IncrementalOneMoved(benchmark::State& state) {
     World& w = world();
     std::vector<double> serving;
@@ -243,6 +276,7 @@ void BM_Field_MetricsOnly(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_Field_FullRecompute)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_FullRecomputeReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalOneMoved)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalBlocks)->Unit(benchmark::kMillisecond);
