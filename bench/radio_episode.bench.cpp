@@ -6,7 +6,9 @@
 // - oracle negotiation: wonder::negotiate with reference::OracleModel over the RadioEnvironment
 //   and reference::GreedyPolicy, K_c 3, K_dep 2, R 3, warm gain-map cache; baselines: the same
 //   negotiation by reference::negotiate_centralised, and the protocol on a cold cache (every
-//   gain map built on first use, as the first decision of an episode pays).
+//   gain map built on first use, as the first decision of an episode pays);
+// - a whole default episode of the "wonder-oracle" method (15 flocking steps, 6 negotiated
+//   decisions), cold: fresh environment and cache. Run once; it is the slowest row.
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -18,6 +20,7 @@
 #include <wonder/radio/city_generator.hpp>
 #include <wonder/radio/episode.hpp>
 #include <wonder/radio/flocking.hpp>
+#include <wonder/radio/methods.hpp>
 #include <wonder/radio/radio_environment.hpp>
 #include <wonder/reference/centralised.hpp>
 #include <wonder/reference/greedy_policy.hpp>
@@ -134,5 +137,20 @@ BENCHMARK(BM_Negotiation_OracleProtocolColdCache)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
+
+void BM_Episode_WonderOracleCold(benchmark::State& state) {
+    const MethodRegistry methods = builtin_methods();
+    std::size_t maps = 0;
+    for (auto _ : state) {
+        state.PauseTiming();
+        auto env = std::make_unique<RadioEnvironment>(generate_city(0));
+        state.ResumeTiming();
+        const EpisodeResult r = run_episode(*env, methods, "wonder-oracle", EpisodeConfig{});
+        benchmark::DoNotOptimize(r.final_state().score());
+        maps = env->cache().misses();
+    }
+    state.counters["gain_maps_built"] = static_cast<double>(maps);
+}
+BENCHMARK(BM_Episode_WonderOracleCold)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
