@@ -179,8 +179,6 @@ TEST_CASE("the per-CPU clones of the metric pass give bit-identical sums") {
         CHECK(s.covered == base.covered);
         CHECK(s.sinr_ok == base.sinr_ok);
         CHECK(s.zero_rates == base.zero_rates);
-        CHECK(s.min_positive_rate == base.min_positive_rate);
-        CHECK(s.max_rate == base.max_rate);
         CHECK(r1 == r0);
     };
     __builtin_cpu_init();

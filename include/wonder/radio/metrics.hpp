@@ -307,8 +307,6 @@ struct MetricSums {
     std::size_t covered = 0;
     std::size_t sinr_ok = 0;
     std::size_t zero_rates = 0;
-    double min_positive_rate = 0.0;  //!< +inf when no rate is positive
-    double max_rate = 0.0;
 };
 
 //! Constants of the pass, derived once from MetricParams.
@@ -355,9 +353,11 @@ struct CellValues {
     v.db = valid ? clamped_db : Lanes{};
     Lanes rate = sinr + 1.0;
     lanes_log(rate);
-    v.rate = valid ? rate * k.rate_per_ln : Lanes{};
+    // Padded lanes (s = t = 0) already give rate 0 and interference 0; only the floor of the dB
+    // value and the zero-rate flag need masking.
+    v.rate = rate * k.rate_per_ln;
     v.zero = valid & (v.rate == 0.0);
-    v.interference = valid ? interference : Lanes{};
+    v.interference = interference;
 }
 
 //! Lane-wise accumulators of the pass over the cells.
@@ -369,8 +369,6 @@ struct MetricLanes {
     LaneMask covered{};
     LaneMask sinr_ok{};
     LaneMask zero{};
-    Lanes min_pos = Lanes{} + std::numeric_limits<double>::infinity();
-    Lanes max_rate{};
 
     [[gnu::always_inline]] void add(const CellValues& v) noexcept {
         db += v.db;
@@ -380,10 +378,8 @@ struct MetricLanes {
         covered -= v.covered;  // masks are -1 where true
         sinr_ok -= v.sinr_ok;
         zero -= v.zero;
-        min_pos = ((v.rate > 0.0) & (v.rate < min_pos)) ? v.rate : min_pos;
-        max_rate = v.rate > max_rate ? v.rate : max_rate;
     }
-    //! Takes back cells added before (for differences; leaves min_pos and max_rate alone).
+    //! Takes back cells added before (for differences).
     [[gnu::always_inline]] void remove(const CellValues& v) noexcept {
         db -= v.db;
         rate_sum -= v.rate;
@@ -468,7 +464,6 @@ struct CellStore {
 
 [[gnu::always_inline]] inline MetricSums reduce_lanes(const MetricLanes& acc) noexcept {
     MetricSums out;
-    out.min_positive_rate = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < lane_count; ++j) {  // lane 0 first: a fixed order
         out.db += acc.db[j];
         out.rate += acc.rate_sum[j];
@@ -477,8 +472,6 @@ struct CellStore {
         out.covered += static_cast<std::size_t>(acc.covered[j]);
         out.sinr_ok += static_cast<std::size_t>(acc.sinr_ok[j]);
         out.zero_rates += static_cast<std::size_t>(acc.zero[j]);
-        out.min_positive_rate = std::min(out.min_positive_rate, acc.min_pos[j]);
-        out.max_rate = std::max(out.max_rate, acc.max_rate[j]);
     }
     return out;
 }
@@ -729,9 +722,21 @@ namespace detail {
     const double inv = 1.0 / static_cast<double>(n);
     m.mean_sinr_db = sums.db * inv;
     const std::size_t at = p5_rank(n);
-    m.rate_p5 = sums.zero_rates > at ? 0.0
-                                     : select_positive(rates, at - sums.zero_rates,
-                                                       sums.min_positive_rate, sums.max_rate);
+    if (sums.zero_rates > at) {
+        m.rate_p5 = 0.0;  // the at-th smallest is one of the zeros; no selection needed
+    } else {
+        // Rare on real scenes (unreached cells usually cover the 5th percentile), so the range
+        // of the positive rates is found here rather than in the vector pass.
+        double lo = std::numeric_limits<double>::infinity();
+        double hi = 0.0;
+        for (const double r : rates) {
+            if (r > 0.0) {
+                lo = std::min(lo, r);
+                hi = std::max(hi, r);
+            }
+        }
+        m.rate_p5 = select_positive(rates, at - sums.zero_rates, lo, hi);
+    }
     m.raw[0] = static_cast<double>(sums.covered) * inv;
     m.raw[1] = params.mu2 == SinrMetric::mean_sinr_db ? m.mean_sinr_db : m.rate_p5;
     m.raw[2] = static_cast<double>(sums.sinr_ok) * inv;
@@ -847,14 +852,6 @@ public:
                 std::copy(fresh_rates_.begin() + static_cast<std::ptrdiff_t>(c),
                           fresh_rates_.begin() + static_cast<std::ptrdiff_t>(end),
                           scratch_.begin() + static_cast<std::ptrdiff_t>(c));
-            }
-            sums.min_positive_rate = std::numeric_limits<double>::infinity();
-            sums.max_rate = 0.0;
-            for (const double r : scratch_) {
-                if (r > 0.0) {
-                    sums.min_positive_rate = std::min(sums.min_positive_rate, r);
-                    sums.max_rate = std::max(sums.max_rate, r);
-                }
             }
         }
         return detail::finish_metrics(sums, n_, connectivity, params_, scratch_);
