@@ -847,6 +847,101 @@ inline void compose_dispatch(std::span<const float* const> gains,
     }
 }
 
+//! The block pass of RadioField::preview_replace_blocks for whole blocks of 8 cells
+//! [0, 8 * full_blocks): lists the blocks where the moved UAV's new gains `fresh` or its current
+//! gains gains[uav] are nonzero in `blocks` and returns their count; writes total and serving
+//! power there. Where the moved UAV served a cell and now serves it more weakly, the block's
+//! serving power is rescanned over every UAV, as preview_replace does cell by cell.
+[[gnu::always_inline]] inline std::size_t preview_blocks_pass(const float* fresh,
+                                                              const float* const* gains,
+                                                              std::size_t maps,
+                                                              const std::int64_t* total_q,
+                                                              const double* serving_base,
+                                                              const std::uint16_t* server,
+                                                              std::size_t uav,
+                                                              double eirp_mw,
+                                                              std::size_t full_blocks,
+                                                              double* serving,
+                                                              double* total,
+                                                              std::uint32_t* blocks) noexcept {
+    using Powers = double __attribute__((vector_size(64)));
+    using Sums = std::int64_t __attribute__((vector_size(64)));
+    using Floats = float __attribute__((vector_size(32)));
+    using Words = std::uint32_t __attribute__((vector_size(32)));
+    const float* old = gains[uav];
+    std::size_t listed = 0;
+    for (std::size_t b = 0; b < full_blocks; ++b) {
+        const std::size_t c = b * 8;
+        Floats gf;
+        Floats go;
+        std::memcpy(&gf, fresh + c, sizeof(gf));
+        std::memcpy(&go, old + c, sizeof(go));
+        const Words any = __builtin_bit_cast(Words, gf) | __builtin_bit_cast(Words, go);
+        std::uint32_t nonzero = 0;
+        for (std::size_t j = 0; j < 8; ++j) {
+            nonzero |= any[j];
+        }
+        if (nonzero == 0) {
+            continue;  // both gains are +0 in every cell: the block keeps its power
+        }
+        blocks[listed++] = static_cast<std::uint32_t>(b);
+        const Powers f = __builtin_convertvector(gf, Powers);
+        const Powers o = __builtin_convertvector(go, Powers);
+        Sums q;
+        std::memcpy(&q, total_q + c, sizeof(q));
+        q += __builtin_convertvector(f * fixed_gain_scale, Sums) -
+             __builtin_convertvector(o * fixed_gain_scale, Sums);
+        const Powers t = eirp_mw * __builtin_convertvector(q, Powers) / fixed_gain_scale;
+        std::memcpy(total + c, &t, sizeof(t));
+        Powers base;
+        std::memcpy(&base, serving_base + c, sizeof(base));
+        const Powers p = eirp_mw * f;
+        const Sums stronger = p > base;
+        Powers out = stronger ? p : base;
+        Sums served{};
+        for (std::size_t j = 0; j < 8; ++j) {
+            served[j] = server[c + j] == uav ? -1 : 0;
+        }
+        const Sums rescan = served & ~stronger;
+        std::int64_t any_rescan = 0;
+        for (std::size_t j = 0; j < 8; ++j) {
+            any_rescan |= rescan[j];
+        }
+        if (any_rescan != 0) {
+            Powers best{};
+            for (std::size_t i = 0; i < maps; ++i) {
+                Powers qi = p;
+                if (i != uav) {
+                    Floats g;
+                    std::memcpy(&g, gains[i] + c, sizeof(g));
+                    qi = eirp_mw * __builtin_convertvector(g, Powers);
+                }
+                best = qi > best ? qi : best;
+            }
+            out = rescan ? best : out;
+        }
+        std::memcpy(serving + c, &out, sizeof(out));
+    }
+    return listed;
+}
+
+[[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline std::size_t
+preview_blocks_avx512(const float* fresh,
+                      const float* const* gains,
+                      std::size_t maps,
+                      const std::int64_t* total_q,
+                      const double* serving_base,
+                      const std::uint16_t* server,
+                      std::size_t uav,
+                      double eirp_mw,
+                      std::size_t full_blocks,
+                      double* serving,
+                      double* total,
+                      std::uint32_t* blocks) noexcept {
+    return preview_blocks_pass(fresh, gains, maps, total_q, serving_base, server, uav, eirp_mw,
+                               full_blocks, serving, total, blocks);
+}
+
 }  // namespace detail
 
 //! The swarm's received power field over the service cells (`eq:ground_service_metrics`):
@@ -931,7 +1026,30 @@ public:
         blocks.clear();
         const float* fresh = map.gain.data();
         const float* old = maps_[uav]->gain.data();
-        for (std::size_t c0 = 0; c0 < n; c0 += block) {
+        std::size_t c0 = 0;
+        __builtin_cpu_init();
+        if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) {
+            std::array<const float*, 64> small{};
+            std::vector<const float*> large;
+            const float* const* gains = small.data();
+            if (maps_.size() <= small.size()) {
+                for (std::size_t i = 0; i < maps_.size(); ++i) {
+                    small[i] = maps_[i]->gain.data();
+                }
+            } else {
+                for (const auto& m : maps_) {
+                    large.push_back(m->gain.data());
+                }
+                gains = large.data();
+            }
+            const std::size_t full = n / block;
+            blocks.resize(full + 1);
+            blocks.resize(detail::preview_blocks_avx512(
+                fresh, gains, maps_.size(), total_q_.data(), serving_.data(), server_.data(), uav,
+                eirp_mw_, full, serving.data(), total.data(), blocks.data()));
+            c0 = full * block;
+        }
+        for (; c0 < n; c0 += block) {
             const std::size_t end = std::min(n, c0 + block);
             std::uint32_t any = 0;
             for (std::size_t c = c0; c < end; ++c) {
