@@ -42,6 +42,32 @@ inline std::vector<double> rsrp_grid(const RadioEnvironment& env) {
     return out;
 }
 
+//! A circle outline drawn as short chords kept inside the square panel at (left, top), so it
+//! never spills onto a neighbouring panel.
+inline void clipped_circle(Image& img,
+                           double cx,
+                           double cy,
+                           double r,
+                           double left,
+                           double top,
+                           double size,
+                           Rgb colour,
+                           double thickness) {
+    const auto inside = [&](double x, double y) {
+        return x >= left && x <= left + size && y >= top && y <= top + size;
+    };
+    constexpr double degree = 3.14159265358979 / 180.0;
+    for (int k = 0; k < 360; ++k) {
+        const double x0 = cx + r * std::cos(k * degree);
+        const double y0 = cy + r * std::sin(k * degree);
+        const double x1 = cx + r * std::cos((k + 1) * degree);
+        const double y1 = cy + r * std::sin((k + 1) * degree);
+        if (inside(x0, y0) && inside(x1, y1)) {
+            img.draw_line(x0, y0, x1, y1, colour, thickness);
+        }
+    }
+}
+
 //! One map panel of a state: heat map (or heights when `rsrp` is empty), buildings, links,
 //! backhaul circle, UAVs, and a title line above.
 inline void draw_map(Image& img,
@@ -84,21 +110,12 @@ inline void draw_map(Image& img,
         colours::black);
     const auto gw = vp.to_pixel(scene.gateway[0], scene.gateway[1]);
     if (backhaul_radius > 0.0) {
-        // Drawn as short chords kept inside the panel, so it never spills onto a neighbour.
+        // A white rim keeps the red circle visible over the red end of the heat map.
         const double r = backhaul_radius * vp.scale();
-        const auto inside = [&](double x, double y) {
-            return x >= left && x <= left + size && y >= top && y <= top + size;
-        };
-        for (int k = 0; k < 360; ++k) {
-            const double a0 = k * 3.14159265358979 / 180.0;
-            const double a1 = (k + 1) * 3.14159265358979 / 180.0;
-            const double x0 = gw[0] + r * std::cos(a0), y0 = gw[1] + r * std::sin(a0);
-            const double x1 = gw[0] + r * std::cos(a1), y1 = gw[1] + r * std::sin(a1);
-            if (inside(x0, y0) && inside(x1, y1)) {
-                img.draw_line(x0, y0, x1, y1, colours::red, 2.0);
-            }
-        }
+        clipped_circle(img, gw[0], gw[1], r, left, top, size, colours::white, 5.0);
+        clipped_circle(img, gw[0], gw[1], r, left, top, size, colours::red, 2.5);
     }
+    img.fill_rect(gw[0] - 6, gw[1] - 6, gw[0] + 6, gw[1] + 6, colours::white);
     img.fill_rect(gw[0] - 5, gw[1] - 5, gw[0] + 5, gw[1] + 5, colours::red);
     if (state != nullptr) {
         for (const auto& [a, b] : state->links) {
