@@ -951,6 +951,9 @@ preview_blocks_avx512(const float* fresh,
 //! power is a max, the total a fixed-point sum, see detail::fixed_gain).
 class RadioField {
 public:
+    //! Cells per block of preview_replace_blocks (IncrementalMetrics::block must match).
+    static constexpr std::size_t preview_block = 8;
+
     RadioField() = default;
     //! An empty field over `cells` service cells with RS EIRP eirp_mw per UAV.
     RadioField(std::size_t cells, double eirp_mw) : eirp_mw_(eirp_mw) {
@@ -1019,7 +1022,7 @@ public:
                                 std::vector<std::uint32_t>& blocks) const {
         WONDER_ASSERT(uav < maps_.size(), "UAV index within the field");
         WONDER_ASSERT(map.gain.size() == serving_.size(), "gain map over these cells");
-        constexpr std::size_t block = 8;
+        constexpr std::size_t block = preview_block;
         const std::size_t n = serving_.size();
         serving.resize(n);
         total.resize(n);

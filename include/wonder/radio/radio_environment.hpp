@@ -319,6 +319,8 @@ private:
     std::vector<double> scratch_rates_;
 };
 
+static_assert(RadioField::preview_block == IncrementalMetrics::block,
+              "the field's preview blocks are the blocks IncrementalMetrics recomputes");
 static_assert(Environment<RadioEnvironment>, "RadioEnvironment models wonder::Environment");
 static_assert(HoverEnvironment<RadioEnvironment>, "RadioEnvironment has a hover candidate");
 static_assert(PlanEvaluator<RadioEnvironment>, "RadioEnvironment models wonder::PlanEvaluator");
