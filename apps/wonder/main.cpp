@@ -575,6 +575,7 @@ int cmd_gap(const GapOptions& o) {
                      {"absolute_mean", abs_pairs.mean},
                      {"absolute_median", abs_pairs.median}}},
                    {"advantage", dr},
+                   {"pair_relative_percent", sink.pair_relative},
                    {"method", o.method},
                    {"active", o.active}};
     write_text(fs::path(o.out) / "gap.md", md);

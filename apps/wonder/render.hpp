@@ -295,7 +295,8 @@ inline Image histogram_figure(const std::vector<double>& values,
     Image img(760, 480);
     img.draw_text(20, 12, title, colours::black, 2);
     img.draw_text(80, 455, note, colours::dark_grey);
-    img.draw_text(80, 467, "bars: blue where the bin centre is > 0, orange otherwise; red line: 0",
+    img.draw_text(80, 467,
+                  "blue bars: G^CF > 0; orange bars: G^CF <= 0 (0 is a bin edge); red line: 0",
                   colours::dark_grey);
     if (values.empty()) {
         img.draw_text(40, 200, "no values", colours::black, 2);
@@ -308,6 +309,11 @@ inline Image histogram_figure(const std::vector<double>& values,
         a -= 0.5;
         b += 0.5;
     }
+    // Put 0 on a bin edge, so that no bar mixes positive and non-positive values.
+    const double width = (b - a) / bins;
+    a = std::floor(a / width) * width;
+    bins = static_cast<int>(std::ceil((b - a) / width - 1e-9));
+    b = a + bins * width;
     std::vector<std::size_t> count(static_cast<std::size_t>(bins), 0);
     for (const double v : values) {
         auto k = static_cast<std::size_t>((v - a) / (b - a) * bins);
