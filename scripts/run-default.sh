@@ -7,5 +7,5 @@ build=${WONDER_BUILD_DIR:-"$root/build"}
 jobs=${WONDER_JOBS:-$(nproc)}
 bash "$root/scripts/install-deps.sh"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" -j "$jobs" --target wonder
+cmake --build "$build" -j "$jobs" --target wonder_cli
 "$build/apps/wonder/wonder" run --out "${WONDER_OUT:-wonder-out}" "$@"
