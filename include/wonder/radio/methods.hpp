@@ -69,6 +69,7 @@
 #include <wonder/radio/mobility.hpp>
 #include <wonder/radio/radio_environment.hpp>
 #include <wonder/reference/greedy_policy.hpp>
+#include <wonder/reference/oracle_model.hpp>
 
 namespace wonder::radio {
 
@@ -187,44 +188,12 @@ inline constexpr std::size_t oracle_latent_dim = metric_count + 1;
 //! The oracle world model over a RadioEnvironment: υ = ΔJ exactly (`eq:target_metric_change`),
 //! z = (Δ norm μ_1..μ_7, ΔC_min), where C_min is the plan's minimum connectivity over its H
 //! steps. Δ are taken against base ⊕ context (the commits the agent knows of).
-class ConnectivityOracle {
+class ConnectivityOracle : public reference::OracleModel<RadioEnvironment> {
 public:
-    explicit ConnectivityOracle(RadioEnvironment& env) : env_(&env), base_(env.agent_count()) {}
-
-    [[nodiscard]] std::size_t latent_dim() const noexcept { return oracle_latent_dim; }
-
-    template <Environment E>
-    void score(const AgentView<E>& view,
-               std::span<const Commit<trajectory_t<E>>> context,
-               CandidateScores& out) const {
-        JointPlan plan = base_;
-        for (const auto& commit : context) {
-            plan.assign(commit.agent, commit.candidate);
-        }
-        const PlanValue before = env_->evaluate(plan);
-        out.reset(view.candidates.size(), oracle_latent_dim, metric_count);
-        for (std::size_t k = 0; k < view.candidates.size(); ++k) {
-            plan.assign(view.agent, CandidateIndex{static_cast<CandidateIndex::rep_type>(k)});
-            const PlanValue after = env_->evaluate(plan);
-            out.score(k) = static_cast<float>(after.score - before.score);
-            auto latent = out.latent(k);
-            auto delta = out.delta(k);
-            for (std::size_t m = 0; m < metric_count; ++m) {
-                latent[m] = static_cast<float>(after.metrics[m] - before.metrics[m]);
-                delta[m] = latent[m];
-            }
-            latent[metric_count] = static_cast<float>(after.connectivity - before.connectivity);
-        }
-        evaluations_ += view.candidates.size() + 1;
-    }
-
-    //! Plan evaluations made so far.
-    [[nodiscard]] std::size_t evaluations() const noexcept { return evaluations_; }
-
-private:
-    RadioEnvironment* env_;
-    JointPlan base_;
-    mutable std::size_t evaluations_ = 0;  // a counter, not state the scores depend on
+    explicit ConnectivityOracle(RadioEnvironment& env)
+        : OracleModel(env,
+                      JointPlan(env.agent_count()),
+                      reference::OracleLatent::metrics_and_connectivity) {}
 };
 
 //! The connectivity-aware election of WONDER (oracle): the best-ranked proposal whose score

@@ -18,13 +18,20 @@
 
 namespace wonder::reference {
 
+//! What the oracle's latent z holds.
+enum class OracleLatent {
+    metrics,                   ///< the exact metric changes Δμ
+    metrics_and_connectivity,  ///< Δμ, then ΔC (a connectivity-aware election can read it)
+};
+
 //! Scores candidate k of agent i as ΔJ = J(base ⊕ context ⊕ (i, k)) − J(base ⊕ context)
 //! (`eq:target_metric_change`); the latent and Δμ̂ are the exact metric changes.
 template <PlanEvaluator V>
 class OracleModel {
 public:
     //! Δ are taken against `base` with the committed context applied on top.
-    OracleModel(V& evaluator, JointPlan base) : evaluator_(&evaluator), base_(std::move(base)) {
+    OracleModel(V& evaluator, JointPlan base, OracleLatent latent = OracleLatent::metrics)
+        : evaluator_(&evaluator), base_(std::move(base)), latent_(latent) {
         if (base_.agent_count() != evaluator.agent_count()) {
             detail::fail(ErrorCode::invalid_argument, "oracle base plan covers ",
                          base_.agent_count(), " agents, evaluator has ", evaluator.agent_count());
@@ -34,7 +41,11 @@ public:
     explicit OracleModel(V& evaluator)
         : OracleModel(evaluator, JointPlan(evaluator.agent_count())) {}
 
-    [[nodiscard]] std::size_t latent_dim() const noexcept { return metric_dim_; }
+    [[nodiscard]] std::size_t latent_dim() const noexcept {
+        return metric_dim_ + (latent_ == OracleLatent::metrics_and_connectivity ? 1 : 0);
+    }
+    //! Plan evaluations made by score() so far.
+    [[nodiscard]] std::size_t evaluations() const noexcept { return evaluations_; }
     [[nodiscard]] const JointPlan& base() const noexcept { return base_; }
 
     template <Environment E>
@@ -46,7 +57,7 @@ public:
             plan.assign(commit.agent, commit.candidate);
         }
         const PlanValue before = evaluator_->evaluate(plan);
-        out.reset(view.candidates.size(), metric_dim_, metric_dim_);
+        out.reset(view.candidates.size(), latent_dim(), metric_dim_);
         for (std::size_t k = 0; k < view.candidates.size(); ++k) {
             plan.assign(view.agent, CandidateIndex{static_cast<CandidateIndex::rep_type>(k)});
             const PlanValue after = evaluator_->evaluate(plan);
@@ -61,13 +72,19 @@ public:
                 latent[m] = static_cast<float>(after.metrics[m] - before.metrics[m]);
                 delta[m] = latent[m];
             }
+            if (latent_ == OracleLatent::metrics_and_connectivity) {
+                latent[metric_dim_] = static_cast<float>(after.connectivity - before.connectivity);
+            }
         }
+        evaluations_ += view.candidates.size() + 1;
     }
 
 private:
     V* evaluator_;
     JointPlan base_;
+    OracleLatent latent_ = OracleLatent::metrics;
     std::size_t metric_dim_ = 0;
+    mutable std::size_t evaluations_ = 0;  // a counter, not state the scores depend on
 };
 
 }  // namespace wonder::reference
