@@ -71,13 +71,38 @@ void random_field(Rng& rng,
 
 }  // namespace
 
+TEST_CASE("the logarithm's tables are ln(1 + j/16) and ln 2, split exactly as documented") {
+    // Independent reference: long double (64-bit mantissa) logarithms.
+    for (std::size_t j = 0; j < 16; ++j) {
+        CAPTURE(j);
+        const double hi = radio::detail::ln_table_hi[j];
+        const double lo = radio::detail::ln_table_lo[j];
+        CHECK(std::ldexp(hi, 32) == std::round(std::ldexp(hi, 32)));  // 32 fractional bits
+        const long double want = std::log(1.0L + static_cast<long double>(j) / 16.0L);
+        CHECK(std::abs(static_cast<long double>(hi) + static_cast<long double>(lo) - want) <=
+              1e-19L);
+    }
+    const double hi = radio::detail::ln2_hi;
+    CHECK(std::ldexp(hi, 21) == std::round(std::ldexp(hi, 21)));  // so e * hi is exact, |e| < 2^11
+    const long double ln2 = std::log(2.0L);
+    CHECK(std::abs(static_cast<long double>(hi) + radio::detail::ln2_lo - ln2) <= 1e-19L);
+}
+
 TEST_CASE("lanes_log is within 2 ulp of std::log over the whole normal range") {
     Rng rng(derive_seed(7, 1));
     double worst = 0.0;
-    for (int i = 0; i < 20000; ++i) {
+    for (int i = 0; i < 60000; ++i) {
         radio::detail::Lanes x;
         for (std::size_t j = 0; j < radio::detail::lane_count; ++j) {
-            x[j] = std::ldexp(1.0 + rng.uniform(), static_cast<int>(rng.below(2040)) - 1020);
+            // A third over the whole range, a third over [0.4, 2.4) (where e ln 2 and the table
+            // value can cancel), a third within 1e-3 of 1 (where the result is small).
+            if (i % 3 == 0) {
+                x[j] = std::ldexp(1.0 + rng.uniform(), static_cast<int>(rng.below(2040)) - 1020);
+            } else if (i % 3 == 1) {
+                x[j] = 0.4 + 2.0 * rng.uniform();
+            } else {
+                x[j] = 1.0 + (rng.uniform() - 0.5) * 1e-3;
+            }
         }
         if (i == 0) {
             x[0] = 1.0;
@@ -86,6 +111,8 @@ TEST_CASE("lanes_log is within 2 ulp of std::log over the whole normal range") {
             x[3] = std::nextafter(1.0, 2.0);
             x[4] = std::nextafter(1.0, 0.0);
             x[5] = std::numbers::sqrt2;
+            x[6] = 1.0 - 1.0 / 64.0;  // where rounding to the nearest table point changes e
+            x[7] = std::nextafter(1.0 - 1.0 / 64.0, 0.0);
         }
         radio::detail::Lanes y = x;
         radio::detail::lanes_log(y);

@@ -252,50 +252,73 @@ using Lanes = double __attribute__((vector_size(64)));
 using LaneMask = std::int64_t __attribute__((vector_size(64)));
 inline constexpr std::size_t lane_count = 8;
 
-//! Coefficients 1 / (2k + 3) of ln(m) = 2s (1 + z/3 + z^2/5 + ...), s = (m - 1) / (m + 1),
-//! z = s^2. For m in [sqrt(1/2), sqrt(2)), z <= 0.0295, so ten terms after the first leave a
-//! truncation below 2.5e-17 relative: the result is within a few ulp of the exact logarithm.
-inline constexpr std::array<double, 10> log_series{1.0 / 3.0,  1.0 / 5.0,  1.0 / 7.0,  1.0 / 9.0,
-                                                   1.0 / 11.0, 1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0,
-                                                   1.0 / 19.0, 1.0 / 21.0};
+using LaneBits = std::uint64_t __attribute__((vector_size(64)));
 
-//! ln 2 split so that e * ln2_hi is exact for every binary exponent e (ln 2 with its low 32
-//! mantissa bits cleared) and ln2_lo carries the rest.
-inline constexpr double ln2_hi =
-    std::bit_cast<double>(std::bit_cast<std::uint64_t>(std::numbers::ln2) & ~0xFFFFFFFFULL);
-inline constexpr double ln2_lo = std::numbers::ln2 - ln2_hi;
+// The logarithm is table-driven (Tang's method): x = 2^e m with m within 1/32 of a table point
+// c = 1 + j/16, so ln x = e ln 2 + ln c + ln(m / c), and ln(m / c) = 2 atanh(s) with
+// s = (m - c) / (m + c), |s| <= 1/62, takes four series terms. The table holds ln c split in a
+// high part with 32 fractional bits, so that e ln2_hi + ln_table_hi[j] is exact, and the rest;
+// then the result is accurate to about 2 ulp even where e ln 2 and ln c nearly cancel (x just
+// below 1). The points are rounded to, not floored to: m in [1 - 1/32, 2 - 1/32), so 1 itself
+// is a table point with ln c = 0 and results near x = 1 keep their relative precision.
 
-//! Replaces 8 positive, finite, normal doubles by their natural logarithms. (In place: vectors
-//! passed by value would change the calling convention between the clones.)
+//! ln(1 + j/16) rounded to a multiple of 2^-32, j = 0..15 (decimal arithmetic at 60 digits).
+// clang-format off
+alignas(64) inline constexpr std::array<double, 16> ln_table_hi{
+    0x0.0p+0, 0x1.f0a30c0000000p-5, 0x1.e27076e000000p-4, 0x1.5ff3070800000p-3,
+    0x1.c8ff7c7800000p-3, 0x1.1675cabc00000p-2, 0x1.4618bc2000000p-2, 0x1.739d7f6c00000p-2,
+    0x1.9f323ecc00000p-2, 0x1.c8ff7c7800000p-2, 0x1.f128f5fc00000p-2, 0x1.0be72e4200000p-1,
+    0x1.1e85f5e800000p-1, 0x1.307d733400000p-1, 0x1.41d8fe8400000p-1, 0x1.52a2d26600000p-1,
+};
+// clang-format on
+//! ln(1 + j/16) - ln_table_hi[j], rounded to double.
+// clang-format off
+alignas(64) inline constexpr std::array<double, 16> ln_table_lo{
+    0x0.0p+0, 0x1.162a6617cc971p-37, 0x1.57972f4f54400p-35, 0x1.3c9e9e439f105p-34,
+    0x1.a9a21ac25d81fp-35, -0x1.459f1fc63382bp-34, 0x1.c5ec27d0b7b38p-34, -0x1.0bfe58c76ceb0p-36,
+    -0x1.9ed03525ca264p-40, 0x1.a9a21ac25d81fp-34, -0x1.0f9134ca37c4fp-34, 0x1.4aa0ada625eedp-35,
+    -0x1.f7e5f84274cb4p-34, 0x1.e217c3f6b2144p-34, 0x1.9cab99192f30cp-35, -0x1.0e9544620dd44p-35,
+};
+// clang-format on
+//! ln 2 with its low 32 mantissa bits cleared: e * ln2_hi is exact for every binary exponent.
+inline constexpr double ln2_hi = 0x1.62e42p-1;
+//! ln 2 - ln2_hi, rounded to double (so ln 2 is carried to about 75 bits).
+inline constexpr double ln2_lo = 0x1.fdf473de6af28p-22;
+
+//! Replaces 8 positive, finite, normal doubles by their natural logarithms, within 2 ulp. (In
+//! place: vectors passed by value would change the calling convention between the clones.)
 [[gnu::always_inline]] inline void lanes_log(Lanes& x) noexcept {
-    const auto bits = __builtin_bit_cast(LaneMask, x);
-    LaneMask e = (bits >> 52) - 1023;
-    const LaneMask mant = (bits & 0x000FFFFFFFFFFFFFLL) | 0x3FF0000000000000LL;
-    Lanes m = __builtin_bit_cast(Lanes, mant);  // x = m 2^e, m in [1, 2)
-    const LaneMask big = m > std::numbers::sqrt2;
-    m = big ? m * 0.5 : m;    // m in [sqrt(1/2), sqrt(2)): the series converges fastest
-    e -= big;                 // masks are -1 where true
-    const Lanes f = m - 1.0;  // exact (Sterbenz)
-    const Lanes s = f / (f + 2.0);
+    const auto bits = __builtin_bit_cast(LaneBits, x);
+    // Adding half a table step to the bits rounds m to the nearest point; a carry out of the
+    // mantissa moves m from just below 2 to just below 1 and increments e, as it should.
+    const LaneBits rounded = bits + (std::uint64_t{1} << 47U);
+    const auto e = __builtin_bit_cast(LaneMask, rounded >> 52U) - 1023;
+    const auto j = __builtin_bit_cast(LaneMask, (rounded >> 48U) & 15U);
+    // m = x 2^-e by exponent arithmetic (exact); c = 1 + j/16 from its bits.
+    const Lanes m = __builtin_bit_cast(Lanes, bits - __builtin_bit_cast(LaneBits, e << 52));
+    const Lanes c = __builtin_bit_cast(Lanes, (j << 48) | 0x3FF0000000000000LL);
+    Lanes hi_lo;
+    Lanes hi_hi;
+    Lanes lo_lo;
+    Lanes lo_hi;
+    std::memcpy(&hi_lo, ln_table_hi.data(), sizeof(hi_lo));
+    std::memcpy(&hi_hi, ln_table_hi.data() + lane_count, sizeof(hi_hi));
+    std::memcpy(&lo_lo, ln_table_lo.data(), sizeof(lo_lo));
+    std::memcpy(&lo_hi, ln_table_lo.data() + lane_count, sizeof(lo_hi));
+    const Lanes table_hi = __builtin_shuffle(hi_lo, hi_hi, j);  // one vpermt2pd with AVX-512
+    const Lanes table_lo = __builtin_shuffle(lo_lo, lo_hi, j);
+    const Lanes s = (m - c) / (m + c);  // m - c is exact (Sterbenz)
     const Lanes z = s * s;
-    // Estrin's scheme rather than Horner's: a dependency chain of 5 multiply-adds instead of 9,
-    // so independent cells overlap better. All terms are positive, so either order is accurate.
-    const auto& c = log_series;
-    const Lanes z2 = z * z;
-    const Lanes z4 = z2 * z2;
-    const Lanes q0 = z * c[1] + c[0];
-    const Lanes q1 = z * c[3] + c[2];
-    const Lanes q2 = z * c[5] + c[4];
-    const Lanes q3 = z * c[7] + c[6];
-    const Lanes q4 = z * c[9] + c[8];
-    const Lanes p = (z2 * q1 + q0) + z4 * ((z2 * q3 + q2) + z4 * q4);
+    // 2 atanh(s) = 2s (1 + z/3 + z^2/5 + z^3/7 + z^4/9 + ...); the first term left out is
+    // below 2^-60 relative.
+    const Lanes p = ((z * (1.0 / 9.0) + 1.0 / 7.0) * z + 1.0 / 5.0) * z + 1.0 / 3.0;
     const Lanes s2 = s + s;
     const Lanes ln_m = s2 + s2 * (z * p);
     // e as a double without an int64 -> double conversion (AVX-512F and AVX2 have none): add it
     // to the bits of 1.5 * 2^52, whose unit in the last place is 1, and subtract 1.5 * 2^52.
     constexpr double magic = 0x1.8p52;
     const Lanes ed = __builtin_bit_cast(Lanes, e + __builtin_bit_cast(std::int64_t, magic)) - magic;
-    x = ed * ln2_hi + (ln_m + ed * ln2_lo);
+    x = (ed * ln2_hi + table_hi) + ((ln_m + table_lo) + ed * ln2_lo);
 }
 
 //! Per-lane sums of one pass over the cells (see compute_metrics).
