@@ -222,6 +222,21 @@ void BM_Field_FullRecomputeReference(benchmark::State& state) {
             compute_metrics_reference(serving, total, 1.0, w.metric_params, scratch));
     }
 }
+// The first half of BM_Field_FullRecompute on its own.
+void BM_Field_ComposeOnly(benchmark::State& state) {
+    World& w = world();
+    std::vector<const GainMap*> maps;
+    for (const auto& m : w.maps) {
+        maps.push_back(m.get());
+    }
+    maps[3] = w.spare.get();
+    std::vector<double> serving;
+    std::vector<double> total;
+    for (auto _ : state) {
+        RadioField::compose(maps, w.builder.params().eirp_mw(), serving, total);
+        benchmark::DoNotOptimize(total.data());
+    }
+}
 void BM_Field_IncrementalOneMoved(benchmark::State& state) {
     World& w = world();
     std::vector<double> serving;
@@ -246,6 +261,29 @@ void BM_Field_IncrementalBlocks(benchmark::State& state) {
         benchmark::DoNotOptimize(base.update(serving, total, blocks, 1.0));
     }
     state.counters["blocks_recomputed"] = static_cast<double>(blocks.size());
+}
+// The two halves of BM_Field_IncrementalBlocks on their own.
+void BM_Field_PreviewBlocksOnly(benchmark::State& state) {
+    World& w = world();
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<std::uint32_t> blocks;
+    for (auto _ : state) {
+        w.field.preview_replace_blocks(3, *w.spare, serving, total, blocks);
+        benchmark::DoNotOptimize(blocks.data());
+    }
+}
+void BM_Field_UpdateBlocksOnly(benchmark::State& state) {
+    World& w = world();
+    IncrementalMetrics base;
+    (void)base.assign(w.field.serving(), w.field.total(), 1.0, w.metric_params);
+    std::vector<double> serving;
+    std::vector<double> total;
+    std::vector<std::uint32_t> blocks;
+    w.field.preview_replace_blocks(3, *w.spare, serving, total, blocks);
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(base.update(serving, total, blocks, 1.0));
+    }
 }
 // The scalar baseline of the same work: preview of every cell, then the reference metrics.
 void BM_Field_IncrementalReference(benchmark::State& state) {
@@ -280,6 +318,9 @@ BENCHMARK(BM_Field_FullRecomputeReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalOneMoved)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalBlocks)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_ComposeOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_PreviewBlocksOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_UpdateBlocksOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsReference)->Unit(benchmark::kMillisecond);
 

@@ -353,16 +353,13 @@ struct CellValues {
     LaneMask zero;
 };
 
-//! The values of cells sp[0..8), tp[0..8); lanes where `valid` is 0 give zeros.
-[[gnu::always_inline]] inline void cell_values(const double* sp,
-                                               const double* tp,
+//! The values of 8 cells of serving power s and total power t (mW); lanes where `valid` is 0
+//! give zeros.
+[[gnu::always_inline]] inline void cell_values(const Lanes& s,
+                                               const Lanes& t,
                                                const LaneMask& valid,
                                                const MetricConstants& k,
                                                CellValues& v) noexcept {
-    Lanes s;
-    Lanes t;
-    std::memcpy(&s, sp, sizeof(s));
-    std::memcpy(&t, tp, sizeof(t));
     const Lanes diff = t - s;
     const Lanes interference = diff > 0.0 ? diff : Lanes{};
     const Lanes sinr = s / (interference + k.noise);
@@ -381,6 +378,19 @@ struct CellValues {
     v.rate = rate * k.rate_per_ln;
     v.zero = valid & (v.rate == 0.0);
     v.interference = interference;
+}
+
+//! The values of cells sp[0..8), tp[0..8).
+[[gnu::always_inline]] inline void cell_values(const double* sp,
+                                               const double* tp,
+                                               const LaneMask& valid,
+                                               const MetricConstants& k,
+                                               CellValues& v) noexcept {
+    Lanes s;
+    Lanes t;
+    std::memcpy(&s, sp, sizeof(s));
+    std::memcpy(&t, tp, sizeof(t));
+    cell_values(s, t, valid, k, v);
 }
 
 //! Lane-wise accumulators of the pass over the cells.
@@ -402,68 +412,35 @@ struct MetricLanes {
         sinr_ok -= v.sinr_ok;
         zero -= v.zero;
     }
-    //! Takes back cells added before (for differences).
-    [[gnu::always_inline]] void remove(const CellValues& v) noexcept {
-        db -= v.db;
-        rate_sum -= v.rate;
-        rate2_sum -= v.rate * v.rate;
-        interference_sum -= v.interference;
-        covered += v.covered;
-        sinr_ok += v.sinr_ok;
-        zero += v.zero;
-    }
 };
 
-//! Per-cell values of a base field, kept by IncrementalMetrics (null when not kept).
-struct CellStore {
-    double* db = nullptr;
-    double* interference = nullptr;
-    std::uint8_t* flags = nullptr;  //!< bit 0 covered, bit 1 SINR ok, bit 2 zero rate
-};
+//! Sums over one block of 8 cells of a base field, kept by IncrementalMetrics so that taking
+//! the block back out of the field's sums costs four additions, not a recomputation.
+struct BlockSums {
+    double db;
+    double rate;
+    double rate2;
+    double interference;
+    std::uint32_t counts;  //!< covered | sinr_ok << 8 | zero rates << 16
 
-[[gnu::always_inline]] inline void store_cells(const CellValues& v,
-                                               std::size_t c,
-                                               std::size_t count,
-                                               const CellStore& out) noexcept {
-    for (std::size_t j = 0; j < count; ++j) {
-        out.db[c + j] = v.db[j];
-        out.interference[c + j] = v.interference[j];
-        out.flags[c + j] =
-            static_cast<std::uint8_t>((v.covered[j] != 0 ? 1U : 0U) |
-                                      (v.sinr_ok[j] != 0 ? 2U : 0U) | (v.zero[j] != 0 ? 4U : 0U));
-    }
-}
-
-//! The values of cells [c, c + count) as stored by store_cells (rates from `rates`).
-[[gnu::always_inline]] inline void load_cells(const double* rates,
-                                              std::size_t c,
-                                              std::size_t count,
-                                              const CellStore& in,
-                                              CellValues& v) noexcept {
-    if (count == lane_count) {
-        std::memcpy(&v.db, in.db + c, sizeof(v.db));
-        std::memcpy(&v.rate, rates + c, sizeof(v.rate));
-        std::memcpy(&v.interference, in.interference + c, sizeof(v.interference));
-        LaneMask f;
+    [[gnu::always_inline]] static BlockSums of(const CellValues& v) noexcept {
+        BlockSums b{0.0, 0.0, 0.0, 0.0, 0};
+        std::uint32_t covered = 0;
+        std::uint32_t sinr_ok = 0;
+        std::uint32_t zero = 0;
         for (std::size_t j = 0; j < lane_count; ++j) {
-            f[j] = in.flags[c + j];
+            b.db += v.db[j];
+            b.rate += v.rate[j];
+            b.rate2 += v.rate[j] * v.rate[j];
+            b.interference += v.interference[j];
+            covered += v.covered[j] != 0 ? 1U : 0U;
+            sinr_ok += v.sinr_ok[j] != 0 ? 1U : 0U;
+            zero += v.zero[j] != 0 ? 1U : 0U;
         }
-        v.covered = -(f & 1);
-        v.sinr_ok = -((f >> 1) & 1);
-        v.zero = -((f >> 2) & 1);
-        return;
+        b.counts = covered | (sinr_ok << 8U) | (zero << 16U);
+        return b;
     }
-    v = CellValues{};
-    for (std::size_t j = 0; j < count; ++j) {
-        v.db[j] = in.db[c + j];
-        v.rate[j] = rates[c + j];
-        v.interference[j] = in.interference[c + j];
-        const std::uint8_t f = in.flags[c + j];
-        v.covered[j] = (f & 1U) != 0 ? -1 : 0;
-        v.sinr_ok[j] = (f & 2U) != 0 ? -1 : 0;
-        v.zero[j] = (f & 4U) != 0 ? -1 : 0;
-    }
-}
+};
 
 //! Cells [c, c + count < 8) padded to a full block.
 [[gnu::always_inline]] inline void partial_values(const double* serving,
@@ -500,14 +477,14 @@ struct CellStore {
 }
 
 //! One pass: per-cell SINR, the dB value and the rate, summed lane-wise; rates go to `rates`,
-//! the other per-cell values to `store` when it is set. Cells are processed 8 at a time; the
+//! each block's sums to `block_sums` when it is not null. Cells are processed 8 at a time; the
 //! last partial block is padded and its lanes masked out.
 [[gnu::always_inline]] inline MetricSums metric_pass(const double* serving,
                                                      const double* total,
                                                      std::size_t n,
                                                      const MetricConstants& k,
                                                      double* rates,
-                                                     const CellStore& store = {}) noexcept {
+                                                     BlockSums* block_sums = nullptr) noexcept {
     MetricLanes acc;
     CellValues v;
     const LaneMask all = LaneMask{} - 1;
@@ -516,8 +493,8 @@ struct CellStore {
         cell_values(serving + c, total + c, all, k, v);
         acc.add(v);
         std::memcpy(rates + c, &v.rate, sizeof(v.rate));
-        if (store.db != nullptr) {
-            store_cells(v, c, lane_count, store);
+        if (block_sums != nullptr) {
+            block_sums[c / lane_count] = BlockSums::of(v);
         }
     }
     if (c < n) {
@@ -526,43 +503,62 @@ struct CellStore {
         for (std::size_t j = 0; c + j < n; ++j) {
             rates[c + j] = v.rate[j];
         }
-        if (store.db != nullptr) {
-            store_cells(v, c, n - c, store);
+        if (block_sums != nullptr) {
+            block_sums[c / lane_count] = BlockSums::of(v);
         }
     }
     return reduce_lanes(acc);
 }
 
-//! The change of the sums when the blocks of 8 cells listed in `blocks` (ascending) change from
-//! the stored base values to those of (serving, total); their new rates go to `rates`.
+//! The change of the sums when the blocks of 8 cells listed in `blocks` change from the base
+//! (whose block sums are `base`) to the values of (serving, total); their new rates go to
+//! `rates`.
 [[gnu::always_inline]] inline MetricSums metric_delta_pass(const double* serving,
                                                            const double* total,
                                                            std::size_t n,
                                                            const std::uint32_t* blocks,
                                                            std::size_t block_count,
                                                            const MetricConstants& k,
-                                                           const double* base_rates,
-                                                           const CellStore& base,
+                                                           const BlockSums* base,
                                                            double* rates) noexcept {
     MetricLanes acc;
     CellValues fresh;
-    CellValues old;
+    BlockSums old{0.0, 0.0, 0.0, 0.0, 0};
+    std::size_t old_covered = 0;
+    std::size_t old_sinr_ok = 0;
+    std::size_t old_zero = 0;
     for (std::size_t b = 0; b < block_count; ++b) {
         const std::size_t c = std::size_t{blocks[b]} * lane_count;
         const std::size_t count = std::min(lane_count, n - c);
         if (count == lane_count) {
             cell_values(serving + c, total + c, LaneMask{} - 1, k, fresh);
+            std::memcpy(rates + c, &fresh.rate, sizeof(fresh.rate));
         } else {
             partial_values(serving, total, c, count, k, fresh);
+            for (std::size_t j = 0; j < count; ++j) {
+                rates[c + j] = fresh.rate[j];
+            }
         }
-        load_cells(base_rates, c, count, base, old);
         acc.add(fresh);
-        acc.remove(old);
-        for (std::size_t j = 0; j < count; ++j) {
-            rates[c + j] = fresh.rate[j];
-        }
+        const BlockSums& o = base[blocks[b]];
+        old.db += o.db;
+        old.rate += o.rate;
+        old.rate2 += o.rate2;
+        old.interference += o.interference;
+        old_covered += o.counts & 0xFFU;
+        old_sinr_ok += (o.counts >> 8U) & 0xFFU;
+        old_zero += o.counts >> 16U;
     }
-    return reduce_lanes(acc);
+    MetricSums out = reduce_lanes(acc);
+    out.db -= old.db;
+    out.rate -= old.rate;
+    out.rate2 -= old.rate2;
+    out.interference -= old.interference;
+    // Unsigned wrap-around: the caller adds these differences to the base's counts.
+    out.covered -= old_covered;
+    out.sinr_ok -= old_sinr_ok;
+    out.zero_rates -= old_zero;
+    return out;
 }
 
 [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx512(
@@ -571,8 +567,8 @@ struct CellStore {
     std::size_t n,
     const MetricConstants& k,
     double* rates,
-    const CellStore& store = {}) noexcept {
-    return metric_pass(serving, total, n, k, rates, store);
+    BlockSums* block_sums = nullptr) noexcept {
+    return metric_pass(serving, total, n, k, rates, block_sums);
 }
 [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx2(
     const double* serving,
@@ -580,8 +576,8 @@ struct CellStore {
     std::size_t n,
     const MetricConstants& k,
     double* rates,
-    const CellStore& store = {}) noexcept {
-    return metric_pass(serving, total, n, k, rates, store);
+    BlockSums* block_sums = nullptr) noexcept {
+    return metric_pass(serving, total, n, k, rates, block_sums);
 }
 [[gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_baseline(
     const double* serving,
@@ -589,8 +585,8 @@ struct CellStore {
     std::size_t n,
     const MetricConstants& k,
     double* rates,
-    const CellStore& store = {}) noexcept {
-    return metric_pass(serving, total, n, k, rates, store);
+    BlockSums* block_sums = nullptr) noexcept {
+    return metric_pass(serving, total, n, k, rates, block_sums);
 }
 
 [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums
@@ -600,10 +596,9 @@ metric_delta_pass_avx512(const double* serving,
                          const std::uint32_t* blocks,
                          std::size_t block_count,
                          const MetricConstants& k,
-                         const double* base_rates,
-                         const CellStore& base,
+                         const BlockSums* base,
                          double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
 }
 [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_avx2(
     const double* serving,
@@ -612,10 +607,9 @@ metric_delta_pass_avx512(const double* serving,
     const std::uint32_t* blocks,
     std::size_t block_count,
     const MetricConstants& k,
-    const double* base_rates,
-    const CellStore& base,
+    const BlockSums* base,
     double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
 }
 [[gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_baseline(
     const double* serving,
@@ -624,10 +618,9 @@ metric_delta_pass_avx512(const double* serving,
     const std::uint32_t* blocks,
     std::size_t block_count,
     const MetricConstants& k,
-    const double* base_rates,
-    const CellStore& base,
+    const BlockSums* base,
     double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base_rates, base, rates);
+    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
 }
 
 //! 2 with AVX-512F, 1 with AVX2, else 0; asked once.
@@ -645,14 +638,14 @@ inline MetricSums metric_pass_dispatch(const double* serving,
                                        std::size_t n,
                                        const MetricConstants& k,
                                        double* rates,
-                                       const CellStore& store = {}) noexcept {
+                                       BlockSums* block_sums = nullptr) noexcept {
     switch (simd_level()) {
         case 2:
-            return metric_pass_avx512(serving, total, n, k, rates, store);
+            return metric_pass_avx512(serving, total, n, k, rates, block_sums);
         case 1:
-            return metric_pass_avx2(serving, total, n, k, rates, store);
+            return metric_pass_avx2(serving, total, n, k, rates, block_sums);
         default:
-            return metric_pass_baseline(serving, total, n, k, rates, store);
+            return metric_pass_baseline(serving, total, n, k, rates, block_sums);
     }
 }
 
@@ -662,19 +655,18 @@ inline MetricSums metric_delta_dispatch(const double* serving,
                                         std::size_t n,
                                         std::span<const std::uint32_t> blocks,
                                         const MetricConstants& k,
-                                        const double* base_rates,
-                                        const CellStore& base,
+                                        const BlockSums* base,
                                         double* rates) noexcept {
     switch (simd_level()) {
         case 2:
             return metric_delta_pass_avx512(serving, total, n, blocks.data(), blocks.size(), k,
-                                            base_rates, base, rates);
+                                            base, rates);
         case 1:
-            return metric_delta_pass_avx2(serving, total, n, blocks.data(), blocks.size(), k,
-                                          base_rates, base, rates);
+            return metric_delta_pass_avx2(serving, total, n, blocks.data(), blocks.size(), k, base,
+                                          rates);
         default:
             return metric_delta_pass_baseline(serving, total, n, blocks.data(), blocks.size(), k,
-                                              base_rates, base, rates);
+                                              base, rates);
     }
 }
 
@@ -829,11 +821,9 @@ public:
             return detail::empty_metrics(connectivity, params);
         }
         rates_.resize(n_);
-        db_.resize(n_);
-        interference_.resize(n_);
-        flags_.resize(n_);
+        block_sums_.resize((n_ + block - 1) / block);
         base_ = detail::metric_pass_dispatch(serving_mw.data(), total_mw.data(), n_, k_,
-                                             rates_.data(), store());
+                                             rates_.data(), block_sums_.data());
         scratch_.assign(rates_.begin(), rates_.end());
         return detail::finish_metrics(base_, n_, connectivity, params_, scratch_);
     }
@@ -856,7 +846,7 @@ public:
         fresh_rates_.resize(n_);
         const detail::MetricSums d =
             detail::metric_delta_dispatch(serving_mw.data(), total_mw.data(), n_, blocks, k_,
-                                          rates_.data(), store(), fresh_rates_.data());
+                                          block_sums_.data(), fresh_rates_.data());
         detail::MetricSums sums = base_;
         sums.db += d.db;
         sums.rate += d.rate;
@@ -884,16 +874,12 @@ public:
     [[nodiscard]] std::size_t size() const noexcept { return n_; }
 
 private:
-    detail::CellStore store() noexcept { return {db_.data(), interference_.data(), flags_.data()}; }
-
     MetricParams params_;
     detail::MetricConstants k_{};
     std::size_t n_ = 0;
     detail::MetricSums base_;
     std::vector<double> rates_;
-    std::vector<double> db_;
-    std::vector<double> interference_;
-    std::vector<std::uint8_t> flags_;
+    std::vector<detail::BlockSums> block_sums_;
     std::vector<double> fresh_rates_;
     std::vector<double> scratch_;
 };
