@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -294,4 +295,76 @@ TEST_CASE("incremental field updates agree with full recomputation on 100 random
     CAPTURE(worst_metric);
     CHECK(worst < 1e-6);
     CHECK(worst_metric < 1e-6);
+}
+
+TEST_CASE("combining gain maps equals the scalar loop bit for bit, with and without the server") {
+    // Independent reference: per cell the largest eirp * g over the maps (first of equals wins)
+    // and the fixed-point sum, one cell at a time in double precision.
+    const std::uint64_t seed = derive_seed(5, 7);
+    CAPTURE(seed);
+    Rng rng(seed);
+    const double eirp = A2gParams{}.eirp_mw();
+    for (const std::size_t cells : {1, 7, 8, 9, 100, 1001}) {
+        for (const std::size_t uavs : {1, 2, 10}) {
+            CAPTURE(cells);
+            CAPTURE(uavs);
+            std::vector<std::shared_ptr<const GainMap>> owned;
+            std::vector<const GainMap*> maps;
+            for (std::size_t i = 0; i < uavs; ++i) {
+                GainMap m{{0.0, 0.0, 0.0}, std::vector<float>(cells, 0.0F)};
+                for (float& g : m.gain) {
+                    const double u = rng.uniform();
+                    if (u < 0.3) {
+                        g = 0.0F;  // unreached
+                    } else if (u < 0.35) {
+                        g = 1e-9F;  // ties between UAVs
+                    } else if (u < 0.4) {
+                        g = std::numeric_limits<float>::denorm_min() * 3.0F;  // subnormal
+                    } else {
+                        g = static_cast<float>(std::pow(10.0, -16.0 + 12.0 * rng.uniform()));
+                    }
+                }
+                owned.push_back(std::make_shared<const GainMap>(std::move(m)));
+                maps.push_back(owned.back().get());
+            }
+            std::vector<double> serving;
+            std::vector<double> total;
+            RadioField::compose(maps, eirp, serving, total);
+            RadioField field(cells, eirp);
+            field.assign(owned);
+            // The clone for CPUs without AVX-512DQ, whichever this one is.
+            std::vector<const float*> gains;
+            for (const GainMap* m : maps) {
+                gains.push_back(m->gain.data());
+            }
+            std::vector<double> serving_baseline(cells);
+            std::vector<double> total_baseline(cells);
+            radio::detail::compose_pass_baseline(gains.data(), uavs, cells, eirp,
+                                                 serving_baseline.data(), total_baseline.data(),
+                                                 nullptr, nullptr);
+            CHECK(serving_baseline == serving);
+            CHECK(total_baseline == total);
+            for (std::size_t c = 0; c < cells; ++c) {
+                double best = 0.0;
+                std::size_t who = 0;
+                std::int64_t sum = 0;
+                for (std::size_t i = 0; i < uavs; ++i) {
+                    const double p = eirp * static_cast<double>(maps[i]->gain[c]);
+                    if (p > best) {
+                        best = p;
+                        who = i;
+                    }
+                    sum +=
+                        static_cast<std::int64_t>(static_cast<double>(maps[i]->gain[c]) * 0x1p72);
+                }
+                const double want_total = eirp * static_cast<double>(sum) / 0x1p72;
+                CAPTURE(c);
+                REQUIRE(serving[c] == best);
+                REQUIRE(total[c] == want_total);
+                REQUIRE(field.serving()[c] == best);
+                REQUIRE(field.total()[c] == want_total);
+                REQUIRE(field.server()[c] == who);
+            }
+        }
+    }
 }

@@ -749,19 +749,33 @@ template <bool WithServer>
         Powers best{};
         Sums sum{};
         Sums who{};
-        for (std::size_t i = 0; i < maps; ++i) {
-            Floats g;
-            std::memcpy(&g, gains[i] + c, sizeof(g));
-            const Powers gd = __builtin_convertvector(g, Powers);
-            // Negative or >= 2^-12: as unsigned bits, at least those of 2^-12.
-            out_of_range |= __builtin_bit_cast(Words, g) >= 0x39800000U;
-            const Powers p = gd * eirp_mw;
-            const Sums better = p > best;
-            best = better ? p : best;
-            if constexpr (WithServer) {
+        if constexpr (WithServer) {
+            for (std::size_t i = 0; i < maps; ++i) {
+                Floats g;
+                std::memcpy(&g, gains[i] + c, sizeof(g));
+                const Powers gd = __builtin_convertvector(g, Powers);
+                // Negative or >= 2^-12: as unsigned bits, at least those of 2^-12.
+                out_of_range |= __builtin_bit_cast(Words, g) >= 0x39800000U;
+                const Powers p = gd * eirp_mw;
+                const Sums better = p > best;
+                best = better ? p : best;
                 who = (better & static_cast<std::int64_t>(i)) | (~better & who);
+                sum += __builtin_convertvector(gd * fixed_gain_scale, Sums);
             }
-            sum += __builtin_convertvector(gd * fixed_gain_scale, Sums);
+        } else {
+            // Without the serving UAV the loop can stay in single precision: the maximum of
+            // eirp * g is eirp times the maximum of g (the product is monotone in g), and
+            // g * 2^72 is exact in float (a power-of-two scaling within range), so both give
+            // the numbers of the loop above with half its operations.
+            Floats best_gain{};
+            for (std::size_t i = 0; i < maps; ++i) {
+                Floats g;
+                std::memcpy(&g, gains[i] + c, sizeof(g));
+                out_of_range |= __builtin_bit_cast(Words, g) >= 0x39800000U;
+                best_gain = g > best_gain ? g : best_gain;
+                sum += __builtin_convertvector(g * static_cast<float>(fixed_gain_scale), Sums);
+            }
+            best = __builtin_convertvector(best_gain, Powers) * eirp_mw;
         }
         const Powers t = eirp_mw * __builtin_convertvector(sum, Powers) / fixed_gain_scale;
         std::memcpy(serving + c, &best, sizeof(best));
