@@ -324,6 +324,47 @@ BENCHMARK(BM_Field_UpdateBlocksOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_IncrementalReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsReference)->Unit(benchmark::kMillisecond);
 
+// The clones other CPUs run, measured on this one (same numbers, tested): the metric pass on
+// AVX2 (4 lanes) and on baseline SSE2 (2 lanes), and the scalar combination of the maps. Each
+// is compared with the scalar baselines above.
+void metric_pass_clone(benchmark::State& state, int level) {
+    World& w = world();
+    const radio::detail::MetricConstants k = radio::detail::metric_constants(w.metric_params);
+    std::vector<double> rates(w.field.size());
+    const double* s = w.field.serving().data();
+    const double* t = w.field.total().data();
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(
+            level == 1 ? radio::detail::metric_pass_avx2(s, t, rates.size(), k, rates.data())
+                       : radio::detail::metric_pass_baseline(s, t, rates.size(), k, rates.data()));
+    }
+}
+void BM_Field_MetricsOnly_Avx2Clone(benchmark::State& state) {
+    metric_pass_clone(state, 1);
+}
+void BM_Field_MetricsOnly_Sse2Clone(benchmark::State& state) {
+    metric_pass_clone(state, 0);
+}
+void BM_Field_ComposeOnly_ScalarClone(benchmark::State& state) {
+    World& w = world();
+    std::vector<const float*> gains;
+    for (const auto& m : w.maps) {
+        gains.push_back(m->gain.data());
+    }
+    gains[3] = w.spare->gain.data();
+    std::vector<double> serving(w.cells.size());
+    std::vector<double> total(w.cells.size());
+    for (auto _ : state) {
+        radio::detail::compose_pass_baseline(gains.data(), gains.size(), serving.size(),
+                                             w.builder.params().eirp_mw(), serving.data(),
+                                             total.data(), nullptr, nullptr);
+        benchmark::DoNotOptimize(total.data());
+    }
+}
+BENCHMARK(BM_Field_MetricsOnly_Avx2Clone)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_MetricsOnly_Sse2Clone)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_ComposeOnly_ScalarClone)->Unit(benchmark::kMillisecond);
+
 void BM_Cache_Hit(benchmark::State& state) {
     World& w = world();
     GainMapCache cache(w.builder, std::size_t{64} << 20U, w.lattice.origin_x(),

@@ -115,7 +115,24 @@ TEST_CASE("lanes_log is within 2 ulp of std::log over the whole normal range") {
             x[7] = std::nextafter(1.0 - 1.0 / 64.0, 0.0);
         }
         radio::detail::Lanes y = x;
-        radio::detail::lanes_log(y);
+        radio::detail::lanes_log<8>(y);
+        // The narrower widths of the AVX2 and SSE2 clones give the same bits.
+        for (std::size_t h = 0; h < 2; ++h) {
+            radio::detail::Simd<4>::D x4;
+            for (std::size_t j = 0; j < 4; ++j) {
+                x4[j] = x[4 * h + j];
+            }
+            radio::detail::lanes_log<4>(x4);
+            for (std::size_t j = 0; j < 4; ++j) {
+                REQUIRE(x4[j] == y[4 * h + j]);
+            }
+        }
+        for (std::size_t h = 0; h < 4; ++h) {
+            radio::detail::Simd<2>::D x2{x[2 * h], x[2 * h + 1]};
+            radio::detail::lanes_log<2>(x2);
+            REQUIRE(x2[0] == y[2 * h]);
+            REQUIRE(x2[1] == y[2 * h + 1]);
+        }
         for (std::size_t j = 0; j < radio::detail::lane_count; ++j) {
             const double want = std::log(x[j]);
             const double ulp = std::abs(std::nextafter(want, 0.0) - want);
@@ -216,6 +233,62 @@ TEST_CASE("the per-CPU clones of the metric pass give bit-identical sums") {
     if (__builtin_cpu_supports("avx512f")) {
         same(radio::detail::metric_pass_avx512(serving.data(), total.data(), serving.size(), k,
                                                r1.data()));
+    }
+
+    // The incremental path: block sums of a base, then the delta pass over some blocks of a
+    // changed field (including the last, partial block).
+    const std::size_t block_count = (serving.size() + 7) / 8;
+    std::vector<radio::detail::BlockSums> sums0(block_count);
+    std::vector<radio::detail::BlockSums> sums1(block_count);
+    (void)radio::detail::metric_pass_baseline(serving.data(), total.data(), serving.size(), k,
+                                              r0.data(), sums0.data());
+    std::vector<double> serving2 = serving;
+    std::vector<double> total2 = total;
+    std::vector<std::uint32_t> blocks;
+    for (std::uint32_t b = 0; b < block_count; b += 1 + static_cast<std::uint32_t>(rng.below(5))) {
+        blocks.push_back(b);
+        for (std::size_t c = b * 8U; c < std::min<std::size_t>(serving.size(), b * 8U + 8U); ++c) {
+            serving2[c] *= 1.5;
+            total2[c] *= 1.25;
+        }
+    }
+    if (blocks.back() != block_count - 1) {
+        blocks.push_back(static_cast<std::uint32_t>(block_count - 1));
+    }
+    std::vector<double> d0(serving.size());
+    std::vector<double> d1(serving.size());
+    const auto delta = radio::detail::metric_delta_pass_baseline(
+        serving2.data(), total2.data(), serving.size(), blocks.data(), blocks.size(), k,
+        sums0.data(), d0.data());
+    const auto same_incremental = [&](const radio::detail::MetricSums& s) {
+        for (std::size_t b = 0; b < block_count; ++b) {
+            CAPTURE(b);
+            REQUIRE(sums1[b].db == sums0[b].db);
+            REQUIRE(sums1[b].rate2 == sums0[b].rate2);
+            REQUIRE(sums1[b].counts == sums0[b].counts);
+        }
+        CHECK(s.db == delta.db);
+        CHECK(s.rate == delta.rate);
+        CHECK(s.rate2 == delta.rate2);
+        CHECK(s.interference == delta.interference);
+        CHECK(s.covered == delta.covered);
+        CHECK(s.sinr_ok == delta.sinr_ok);
+        CHECK(s.zero_rates == delta.zero_rates);
+        CHECK(d1 == d0);
+    };
+    if (__builtin_cpu_supports("avx2")) {
+        (void)radio::detail::metric_pass_avx2(serving.data(), total.data(), serving.size(), k,
+                                              r1.data(), sums1.data());
+        same_incremental(radio::detail::metric_delta_pass_avx2(
+            serving2.data(), total2.data(), serving.size(), blocks.data(), blocks.size(), k,
+            sums1.data(), d1.data()));
+    }
+    if (__builtin_cpu_supports("avx512f")) {
+        (void)radio::detail::metric_pass_avx512(serving.data(), total.data(), serving.size(), k,
+                                                r1.data(), sums1.data());
+        same_incremental(radio::detail::metric_delta_pass_avx512(
+            serving2.data(), total2.data(), serving.size(), blocks.data(), blocks.size(), k,
+            sums1.data(), d1.data()));
     }
 }
 

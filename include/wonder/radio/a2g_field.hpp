@@ -723,6 +723,41 @@ inline constexpr double fixed_gain_scale = 0x1p72;
     return static_cast<std::int64_t>(static_cast<double>(gain) * fixed_gain_scale);
 }
 
+//! The combination of cells [first, cells) one at a time: what compose_pass computes, in the
+//! plainest form. (The baseline clone: on vectors wider than the hardware GCC 12 turns the
+//! comparisons and selects of compose_pass into scalar code slower than this loop.)
+template <bool WithServer>
+[[gnu::always_inline]] inline void compose_scalar(const float* const* gains,
+                                                  std::size_t maps,
+                                                  std::size_t first,
+                                                  std::size_t cells,
+                                                  double eirp_mw,
+                                                  double* serving,
+                                                  double* total,
+                                                  std::int64_t* total_q,
+                                                  std::uint16_t* server) noexcept {
+    for (std::size_t c = first; c < cells; ++c) {
+        double best = 0.0;
+        std::int64_t sum = 0;
+        std::uint16_t who = 0;
+        for (std::size_t i = 0; i < maps; ++i) {
+            const float g = gains[i][c];
+            const double p = eirp_mw * static_cast<double>(g);
+            sum += fixed_gain(g);
+            if (p > best) {
+                best = p;
+                who = static_cast<std::uint16_t>(i);
+            }
+        }
+        serving[c] = best;
+        total[c] = eirp_mw * static_cast<double>(sum) / fixed_gain_scale;
+        if constexpr (WithServer) {
+            total_q[c] = sum;
+            server[c] = who;
+        }
+    }
+}
+
 //! Combines gain maps into serving power, total power (and optionally its fixed-point sum and
 //! the serving UAV) for cells [0, cells): per cell the maximum of eirp * g over the maps (the
 //! first of equals wins) and the fixed-point sum of the gains; total_q and server are written
@@ -790,29 +825,12 @@ template <bool WithServer>
     for (std::size_t j = 0; j < 8; ++j) {
         WONDER_ASSERT(out_of_range[j] == 0, "A2G gain within the fixed-point range");
     }
-    for (; c < cells; ++c) {
-        double best = 0.0;
-        std::int64_t sum = 0;
-        std::uint16_t who = 0;
-        for (std::size_t i = 0; i < maps; ++i) {
-            const float g = gains[i][c];
-            const double p = eirp_mw * static_cast<double>(g);
-            sum += fixed_gain(g);
-            if (p > best) {
-                best = p;
-                who = static_cast<std::uint16_t>(i);
-            }
-        }
-        serving[c] = best;
-        total[c] = eirp_mw * static_cast<double>(sum) / fixed_gain_scale;
-        if constexpr (WithServer) {
-            total_q[c] = sum;
-            server[c] = who;
-        }
-    }
+    compose_scalar<WithServer>(gains, maps, c, cells, eirp_mw, serving, total, total_q, server);
 }
 
-// Clones of compose_pass: AVX-512 with DQ has the double <-> int64 conversions in vector form.
+// Clones of compose_pass: AVX-512 with DQ has the float/double <-> int64 conversions in vector
+// form; every other CPU runs the scalar loop (an AVX2 clone would need the fixed-point conversion
+// done with integer shifts; not written yet).
 [[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline void
 compose_pass_avx512(const float* const* gains,
                     std::size_t maps,
@@ -838,9 +856,9 @@ compose_pass_avx512(const float* const* gains,
     std::int64_t* total_q,
     std::uint16_t* server) noexcept {
     if (server != nullptr) {
-        compose_pass<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+        compose_scalar<true>(gains, maps, 0, cells, eirp_mw, serving, total, total_q, server);
     } else {
-        compose_pass<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+        compose_scalar<false>(gains, maps, 0, cells, eirp_mw, serving, total, total_q, server);
     }
 }
 //! compose_pass for the CPU this runs on.

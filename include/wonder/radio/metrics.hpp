@@ -242,17 +242,43 @@ namespace detail {
 //
 // The combination is compute-bound on two logarithms per cell, and the standard ones do not
 // vectorise without -ffast-math, which must not reach users through the exported target. So the
-// kernel below uses its own natural logarithm, written with GCC vector extensions on 8 doubles,
-// and is compiled three times with function-level target attributes (AVX-512F, AVX2, baseline
-// SSE2) behind a run-time CPU check. Every clone does the same IEEE operations lane by lane in
-// the same order, with floating-point contraction switched off, so results do not depend on the
-// CPU the program runs on.
+// kernel below uses its own natural logarithm, written with GCC vector extensions, and is
+// compiled three times with function-level target attributes behind a run-time CPU check:
+// AVX-512F on vectors of 8 doubles, AVX2 on 4, baseline SSE2 on 2. (Each clone uses its native
+// width: GCC 12 turns comparisons and selects on vectors wider than the hardware into scalar
+// code, which made an 8-wide AVX2 clone slower than the scalar reference.) Cells are taken in
+// blocks of 8 whatever the width, and the sums are kept in 8 lanes (lane j of the accumulator
+// holds cells j, j + 8, ...), so every clone does the same IEEE operations in the same order,
+// with floating-point contraction switched off: results do not depend on the CPU.
 
-using Lanes = double __attribute__((vector_size(64)));
-using LaneMask = std::int64_t __attribute__((vector_size(64)));
+//! A native vector of W doubles (D), 64-bit integers (I, also the mask type of comparisons of D)
+//! and unsigned integers (U).
+template <std::size_t W>
+struct Simd;
+template <>
+struct Simd<8> {
+    using D = double __attribute__((vector_size(64)));
+    using I = std::int64_t __attribute__((vector_size(64)));
+    using U = std::uint64_t __attribute__((vector_size(64)));
+};
+template <>
+struct Simd<4> {
+    using D = double __attribute__((vector_size(32)));
+    using I = std::int64_t __attribute__((vector_size(32)));
+    using U = std::uint64_t __attribute__((vector_size(32)));
+};
+template <>
+struct Simd<2> {
+    using D = double __attribute__((vector_size(16)));
+    using I = std::int64_t __attribute__((vector_size(16)));
+    using U = std::uint64_t __attribute__((vector_size(16)));
+};
+
+//! Cells per block (and lanes of the accumulators), whatever the vector width.
 inline constexpr std::size_t lane_count = 8;
-
-using LaneBits = std::uint64_t __attribute__((vector_size(64)));
+//! 8 doubles and their mask type, the widest vectors (AVX-512).
+using Lanes = Simd<8>::D;
+using LaneMask = Simd<8>::I;
 
 // The logarithm is table-driven (Tang's method): x = 2^e m with m within 1/32 of a table point
 // c = 1 + j/16, so ln x = e ln 2 + ln c + ln(m / c), and ln(m / c) = 2 atanh(s) with
@@ -285,39 +311,54 @@ inline constexpr double ln2_hi = 0x1.62e42p-1;
 //! ln 2 - ln2_hi, rounded to double (so ln 2 is carried to about 75 bits).
 inline constexpr double ln2_lo = 0x1.fdf473de6af28p-22;
 
-//! Replaces 8 positive, finite, normal doubles by their natural logarithms, within 2 ulp. (In
+//! Replaces W positive, finite, normal doubles by their natural logarithms, within 2 ulp. (In
 //! place: vectors passed by value would change the calling convention between the clones.)
-[[gnu::always_inline]] inline void lanes_log(Lanes& x) noexcept {
-    const auto bits = __builtin_bit_cast(LaneBits, x);
+template <std::size_t W>
+[[gnu::always_inline]] inline void lanes_log(typename Simd<W>::D& x) noexcept {
+    using D = typename Simd<W>::D;
+    using I = typename Simd<W>::I;
+    using U = typename Simd<W>::U;
+    const auto bits = __builtin_bit_cast(U, x);
     // Adding half a table step to the bits rounds m to the nearest point; a carry out of the
     // mantissa moves m from just below 2 to just below 1 and increments e, as it should.
-    const LaneBits rounded = bits + (std::uint64_t{1} << 47U);
-    const auto e = __builtin_bit_cast(LaneMask, rounded >> 52U) - 1023;
-    const auto j = __builtin_bit_cast(LaneMask, (rounded >> 48U) & 15U);
+    const U rounded = bits + (std::uint64_t{1} << 47U);
+    const auto e = __builtin_bit_cast(I, rounded >> 52U) - 1023;
+    const auto j = __builtin_bit_cast(I, (rounded >> 48U) & 15U);
     // m = x 2^-e by exponent arithmetic (exact); c = 1 + j/16 from its bits.
-    const Lanes m = __builtin_bit_cast(Lanes, bits - __builtin_bit_cast(LaneBits, e << 52));
-    const Lanes c = __builtin_bit_cast(Lanes, (j << 48) | 0x3FF0000000000000LL);
-    Lanes hi_lo;
-    Lanes hi_hi;
-    Lanes lo_lo;
-    Lanes lo_hi;
-    std::memcpy(&hi_lo, ln_table_hi.data(), sizeof(hi_lo));
-    std::memcpy(&hi_hi, ln_table_hi.data() + lane_count, sizeof(hi_hi));
-    std::memcpy(&lo_lo, ln_table_lo.data(), sizeof(lo_lo));
-    std::memcpy(&lo_hi, ln_table_lo.data() + lane_count, sizeof(lo_hi));
-    const Lanes table_hi = __builtin_shuffle(hi_lo, hi_hi, j);  // one vpermt2pd with AVX-512
-    const Lanes table_lo = __builtin_shuffle(lo_lo, lo_hi, j);
-    const Lanes s = (m - c) / (m + c);  // m - c is exact (Sterbenz)
-    const Lanes z = s * s;
+    const D m = __builtin_bit_cast(D, bits - __builtin_bit_cast(U, e << 52));
+    const D c = __builtin_bit_cast(D, (j << 48) | 0x3FF0000000000000LL);
+    D table_hi;
+    D table_lo;
+    if constexpr (W == 8) {
+        D hi_lo;
+        D hi_hi;
+        D lo_lo;
+        D lo_hi;
+        std::memcpy(&hi_lo, ln_table_hi.data(), sizeof(hi_lo));
+        std::memcpy(&hi_hi, ln_table_hi.data() + W, sizeof(hi_hi));
+        std::memcpy(&lo_lo, ln_table_lo.data(), sizeof(lo_lo));
+        std::memcpy(&lo_hi, ln_table_lo.data() + W, sizeof(lo_hi));
+        table_hi = __builtin_shuffle(hi_lo, hi_hi, j);  // one vpermt2pd
+        table_lo = __builtin_shuffle(lo_lo, lo_hi, j);
+    } else {
+        // Narrower vectors: one load per lane (measured faster on AVX2 than two permutes and a
+        // select).
+        for (std::size_t q = 0; q < W; ++q) {
+            table_hi[q] = ln_table_hi[static_cast<std::size_t>(j[q])];
+            table_lo[q] = ln_table_lo[static_cast<std::size_t>(j[q])];
+        }
+    }
+    const D s = (m - c) / (m + c);  // m - c is exact (Sterbenz)
+    const D z = s * s;
     // 2 atanh(s) = 2s (1 + z/3 + z^2/5 + z^3/7 + z^4/9 + ...); the first term left out is
     // below 2^-60 relative.
-    const Lanes p = ((z * (1.0 / 9.0) + 1.0 / 7.0) * z + 1.0 / 5.0) * z + 1.0 / 3.0;
-    const Lanes s2 = s + s;
-    const Lanes ln_m = s2 + s2 * (z * p);
+    const D p = ((z * (1.0 / 9.0) + 1.0 / 7.0) * z + 1.0 / 5.0) * z + 1.0 / 3.0;
+    const D s2 = s + s;
+    const D ln_m = s2 + s2 * (z * p);
     // e as a double without an int64 -> double conversion (AVX-512F and AVX2 have none): add it
     // to the bits of 1.5 * 2^52, whose unit in the last place is 1, and subtract 1.5 * 2^52.
     constexpr double magic = 0x1.8p52;
-    const Lanes ed = __builtin_bit_cast(Lanes, e + __builtin_bit_cast(std::int64_t, magic)) - magic;
+    const D ed = __builtin_bit_cast(D, e + __builtin_bit_cast(std::int64_t, magic)) - magic;
     x = (ed * ln2_hi + table_hi) + ((ln_m + table_lo) + ed * ln2_lo);
 }
 
@@ -343,36 +384,39 @@ struct MetricConstants {
     double rate_per_ln;  //!< B / ln 2
 };
 
-//! One block of 8 cells: the values that enter the sums (zero in lanes that are not valid).
+//! Per-cell values of W cells that enter the sums (zero in lanes that are not valid).
+template <std::size_t W>
 struct CellValues {
-    Lanes db;
-    Lanes rate;
-    Lanes interference;
-    LaneMask covered;
-    LaneMask sinr_ok;
-    LaneMask zero;
+    typename Simd<W>::D db;
+    typename Simd<W>::D rate;
+    typename Simd<W>::D interference;
+    typename Simd<W>::I covered;
+    typename Simd<W>::I sinr_ok;
+    typename Simd<W>::I zero;
 };
 
-//! The values of 8 cells of serving power s and total power t (mW); lanes where `valid` is 0
+//! The values of W cells of serving power s and total power t (mW); lanes where `valid` is 0
 //! give zeros.
-[[gnu::always_inline]] inline void cell_values(const Lanes& s,
-                                               const Lanes& t,
-                                               const LaneMask& valid,
+template <std::size_t W>
+[[gnu::always_inline]] inline void cell_values(const typename Simd<W>::D& s,
+                                               const typename Simd<W>::D& t,
+                                               const typename Simd<W>::I& valid,
                                                const MetricConstants& k,
-                                               CellValues& v) noexcept {
-    const Lanes diff = t - s;
-    const Lanes interference = diff > 0.0 ? diff : Lanes{};
-    const Lanes sinr = s / (interference + k.noise);
+                                               CellValues<W>& v) noexcept {
+    using D = typename Simd<W>::D;
+    const D diff = t - s;
+    const D interference = diff > 0.0 ? diff : D{};
+    const D sinr = s / (interference + k.noise);
     v.covered = valid & (s >= k.coverage_mw);
     v.sinr_ok = valid & (sinr >= k.sinr_min);
     // Below floor_sinr the floor wins; clamping there keeps the logarithm's argument normal.
-    Lanes cell_db = sinr > k.floor_sinr ? sinr : Lanes{} + k.floor_sinr;
-    lanes_log(cell_db);
+    D cell_db = sinr > k.floor_sinr ? sinr : D{} + k.floor_sinr;
+    lanes_log<W>(cell_db);
     cell_db *= k.db_per_ln;
-    const Lanes clamped_db = cell_db > k.floor_db ? cell_db : Lanes{} + k.floor_db;
-    v.db = valid ? clamped_db : Lanes{};
-    Lanes rate = sinr + 1.0;
-    lanes_log(rate);
+    const D clamped_db = cell_db > k.floor_db ? cell_db : D{} + k.floor_db;
+    v.db = valid ? clamped_db : D{};
+    D rate = sinr + 1.0;
+    lanes_log<W>(rate);
     // Padded lanes (s = t = 0) already give rate 0 and interference 0; only the floor of the dB
     // value and the zero-rate flag need masking.
     v.rate = rate * k.rate_per_ln;
@@ -380,37 +424,105 @@ struct CellValues {
     v.interference = interference;
 }
 
-//! The values of cells sp[0..8), tp[0..8).
-[[gnu::always_inline]] inline void cell_values(const double* sp,
-                                               const double* tp,
-                                               const LaneMask& valid,
-                                               const MetricConstants& k,
-                                               CellValues& v) noexcept {
-    Lanes s;
-    Lanes t;
-    std::memcpy(&s, sp, sizeof(s));
-    std::memcpy(&t, tp, sizeof(t));
-    cell_values(s, t, valid, k, v);
+//! A block of 8 cells as 8 / W vectors of W.
+template <std::size_t W>
+struct BlockValues {
+    static constexpr std::size_t parts = lane_count / W;
+    std::array<CellValues<W>, parts> part;
+
+    //! Writes the block's rates to out[0..count).
+    [[gnu::always_inline]] void store_rates(double* out, std::size_t count) const noexcept {
+        if (count == lane_count) {
+            for (std::size_t q = 0; q < parts; ++q) {
+                std::memcpy(out + q * W, &part[q].rate, sizeof(part[q].rate));
+            }
+            return;
+        }
+        for (std::size_t j = 0; j < count; ++j) {
+            out[j] = part[j / W].rate[j % W];
+        }
+    }
+};
+
+//! The values of the 8 cells sp[0..8), tp[0..8), all valid.
+template <std::size_t W>
+[[gnu::always_inline]] inline void block_values(const double* sp,
+                                                const double* tp,
+                                                const MetricConstants& k,
+                                                BlockValues<W>& v) noexcept {
+    using D = typename Simd<W>::D;
+    using I = typename Simd<W>::I;
+    for (std::size_t q = 0; q < BlockValues<W>::parts; ++q) {
+        D s;
+        D t;
+        std::memcpy(&s, sp + q * W, sizeof(s));
+        std::memcpy(&t, tp + q * W, sizeof(t));
+        cell_values<W>(s, t, I{} - 1, k, v.part[q]);
+    }
 }
 
-//! Lane-wise accumulators of the pass over the cells.
-struct MetricLanes {
-    Lanes db{};
-    Lanes rate_sum{};
-    Lanes rate2_sum{};
-    Lanes interference_sum{};
-    LaneMask covered{};
-    LaneMask sinr_ok{};
-    LaneMask zero{};
+//! Cells [c, c + count < 8) padded to a full block.
+template <std::size_t W>
+[[gnu::always_inline]] inline void partial_values(const double* serving,
+                                                  const double* total,
+                                                  std::size_t c,
+                                                  std::size_t count,
+                                                  const MetricConstants& k,
+                                                  BlockValues<W>& v) noexcept {
+    using D = typename Simd<W>::D;
+    using I = typename Simd<W>::I;
+    for (std::size_t q = 0; q < BlockValues<W>::parts; ++q) {
+        D s{};
+        D t{};
+        I valid{};
+        for (std::size_t j = 0; j < W && q * W + j < count; ++j) {
+            s[j] = serving[c + q * W + j];
+            t[j] = total[c + q * W + j];
+            valid[j] = -1;
+        }
+        cell_values<W>(s, t, valid, k, v.part[q]);
+    }
+}
 
-    [[gnu::always_inline]] void add(const CellValues& v) noexcept {
-        db += v.db;
-        rate_sum += v.rate;
-        rate2_sum += v.rate * v.rate;
-        interference_sum += v.interference;
-        covered -= v.covered;  // masks are -1 where true
-        sinr_ok -= v.sinr_ok;
-        zero -= v.zero;
+//! Lane-wise accumulators of the pass over the cells: 8 lanes as 8 / W vectors.
+template <std::size_t W>
+struct MetricLanes {
+    static constexpr std::size_t parts = lane_count / W;
+    std::array<typename Simd<W>::D, parts> db{};
+    std::array<typename Simd<W>::D, parts> rate_sum{};
+    std::array<typename Simd<W>::D, parts> rate2_sum{};
+    std::array<typename Simd<W>::D, parts> interference_sum{};
+    std::array<typename Simd<W>::I, parts> covered{};
+    std::array<typename Simd<W>::I, parts> sinr_ok{};
+    std::array<typename Simd<W>::I, parts> zero{};
+
+    [[gnu::always_inline]] void add(const BlockValues<W>& v) noexcept {
+        for (std::size_t q = 0; q < parts; ++q) {
+            const CellValues<W>& x = v.part[q];
+            db[q] += x.db;
+            rate_sum[q] += x.rate;
+            rate2_sum[q] += x.rate * x.rate;
+            interference_sum[q] += x.interference;
+            covered[q] -= x.covered;  // masks are -1 where true
+            sinr_ok[q] -= x.sinr_ok;
+            zero[q] -= x.zero;
+        }
+    }
+
+    [[gnu::always_inline]] MetricSums reduce() const noexcept {
+        MetricSums out;
+        for (std::size_t lane = 0; lane < lane_count; ++lane) {  // lane 0 first: a fixed order
+            const std::size_t q = lane / W;
+            const std::size_t j = lane % W;
+            out.db += db[q][j];
+            out.rate += rate_sum[q][j];
+            out.rate2 += rate2_sum[q][j];
+            out.interference += interference_sum[q][j];
+            out.covered += static_cast<std::size_t>(covered[q][j]);
+            out.sinr_ok += static_cast<std::size_t>(sinr_ok[q][j]);
+            out.zero_rates += static_cast<std::size_t>(zero[q][j]);
+        }
+        return out;
     }
 };
 
@@ -423,96 +535,64 @@ struct BlockSums {
     double interference;
     std::uint32_t counts;  //!< covered | sinr_ok << 8 | zero rates << 16
 
-    [[gnu::always_inline]] static BlockSums of(const CellValues& v) noexcept {
+    template <std::size_t W>
+    [[gnu::always_inline]] static BlockSums of(const BlockValues<W>& v) noexcept {
         BlockSums b{0.0, 0.0, 0.0, 0.0, 0};
         std::uint32_t covered = 0;
         std::uint32_t sinr_ok = 0;
         std::uint32_t zero = 0;
-        for (std::size_t j = 0; j < lane_count; ++j) {
-            b.db += v.db[j];
-            b.rate += v.rate[j];
-            b.rate2 += v.rate[j] * v.rate[j];
-            b.interference += v.interference[j];
-            covered += v.covered[j] != 0 ? 1U : 0U;
-            sinr_ok += v.sinr_ok[j] != 0 ? 1U : 0U;
-            zero += v.zero[j] != 0 ? 1U : 0U;
+        for (std::size_t lane = 0; lane < lane_count; ++lane) {
+            const CellValues<W>& x = v.part[lane / W];
+            const std::size_t j = lane % W;
+            b.db += x.db[j];
+            b.rate += x.rate[j];
+            b.rate2 += x.rate[j] * x.rate[j];
+            b.interference += x.interference[j];
+            covered += x.covered[j] != 0 ? 1U : 0U;
+            sinr_ok += x.sinr_ok[j] != 0 ? 1U : 0U;
+            zero += x.zero[j] != 0 ? 1U : 0U;
         }
         b.counts = covered | (sinr_ok << 8U) | (zero << 16U);
         return b;
     }
 };
 
-//! Cells [c, c + count < 8) padded to a full block.
-[[gnu::always_inline]] inline void partial_values(const double* serving,
-                                                  const double* total,
-                                                  std::size_t c,
-                                                  std::size_t count,
-                                                  const MetricConstants& k,
-                                                  CellValues& v) noexcept {
-    alignas(64) double s[lane_count] = {};
-    alignas(64) double t[lane_count] = {};
-    for (std::size_t j = 0; j < count; ++j) {
-        s[j] = serving[c + j];
-        t[j] = total[c + j];
-    }
-    LaneMask valid{};
-    for (std::size_t j = 0; j < count; ++j) {
-        valid[j] = -1;
-    }
-    cell_values(s, t, valid, k, v);
-}
-
-[[gnu::always_inline]] inline MetricSums reduce_lanes(const MetricLanes& acc) noexcept {
-    MetricSums out;
-    for (std::size_t j = 0; j < lane_count; ++j) {  // lane 0 first: a fixed order
-        out.db += acc.db[j];
-        out.rate += acc.rate_sum[j];
-        out.rate2 += acc.rate2_sum[j];
-        out.interference += acc.interference_sum[j];
-        out.covered += static_cast<std::size_t>(acc.covered[j]);
-        out.sinr_ok += static_cast<std::size_t>(acc.sinr_ok[j]);
-        out.zero_rates += static_cast<std::size_t>(acc.zero[j]);
-    }
-    return out;
-}
-
 //! One pass: per-cell SINR, the dB value and the rate, summed lane-wise; rates go to `rates`,
 //! each block's sums to `block_sums` when it is not null. Cells are processed 8 at a time; the
 //! last partial block is padded and its lanes masked out.
+template <std::size_t W>
 [[gnu::always_inline]] inline MetricSums metric_pass(const double* serving,
                                                      const double* total,
                                                      std::size_t n,
                                                      const MetricConstants& k,
                                                      double* rates,
-                                                     BlockSums* block_sums = nullptr) noexcept {
-    MetricLanes acc;
-    CellValues v;
-    const LaneMask all = LaneMask{} - 1;
+                                                     BlockSums* block_sums) noexcept {
+    MetricLanes<W> acc;
+    BlockValues<W> v;
     std::size_t c = 0;
     for (; c + lane_count <= n; c += lane_count) {
-        cell_values(serving + c, total + c, all, k, v);
+        block_values<W>(serving + c, total + c, k, v);
         acc.add(v);
-        std::memcpy(rates + c, &v.rate, sizeof(v.rate));
+        v.store_rates(rates + c, lane_count);
         if (block_sums != nullptr) {
             block_sums[c / lane_count] = BlockSums::of(v);
         }
     }
     if (c < n) {
-        partial_values(serving, total, c, n - c, k, v);
+        partial_values<W>(serving, total, c, n - c, k, v);
         acc.add(v);
-        for (std::size_t j = 0; c + j < n; ++j) {
-            rates[c + j] = v.rate[j];
-        }
+        v.store_rates(rates + c, n - c);
         if (block_sums != nullptr) {
             block_sums[c / lane_count] = BlockSums::of(v);
         }
     }
-    return reduce_lanes(acc);
+    return acc.reduce();
 }
 
 //! The change of the sums when the blocks of 8 cells listed in `blocks` change from the base
 //! (whose block sums are `base`) to the values of (serving, total); their new rates go to
 //! `rates`.
+template <std::size_t W>
 [[gnu::always_inline]] inline MetricSums metric_delta_pass(const double* serving,
                                                            const double* total,
                                                            std::size_t n,
@@ -521,8 +601,8 @@ struct BlockSums {
                                                            const MetricConstants& k,
                                                            const BlockSums* base,
                                                            double* rates) noexcept {
-    MetricLanes acc;
-    CellValues fresh;
+    MetricLanes<W> acc;
+    BlockValues<W> fresh;
     BlockSums old{0.0, 0.0, 0.0, 0.0, 0};
     std::size_t old_covered = 0;
     std::size_t old_sinr_ok = 0;
@@ -531,14 +611,11 @@ struct BlockSums {
         const std::size_t c = std::size_t{blocks[b]} * lane_count;
         const std::size_t count = std::min(lane_count, n - c);
         if (count == lane_count) {
-            cell_values(serving + c, total + c, LaneMask{} - 1, k, fresh);
-            std::memcpy(rates + c, &fresh.rate, sizeof(fresh.rate));
+            block_values<W>(serving + c, total + c, k, fresh);
         } else {
-            partial_values(serving, total, c, count, k, fresh);
-            for (std::size_t j = 0; j < count; ++j) {
-                rates[c + j] = fresh.rate[j];
-            }
+            partial_values<W>(serving, total, c, count, k, fresh);
         }
+        fresh.store_rates(rates + c, count);
         acc.add(fresh);
         const BlockSums& o = base[blocks[b]];
         old.db += o.db;
@@ -549,7 +626,7 @@ struct BlockSums {
         old_sinr_ok += (o.counts >> 8U) & 0xFFU;
         old_zero += o.counts >> 16U;
     }
-    MetricSums out = reduce_lanes(acc);
+    MetricSums out = acc.reduce();
     out.db -= old.db;
     out.rate -= old.rate;
     out.rate2 -= old.rate2;
@@ -561,6 +638,7 @@ struct BlockSums {
     return out;
 }
 
+// The clones. Each is the same template at its CPU's native width.
 [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx512(
     const double* serving,
     const double* total,
@@ -568,7 +646,7 @@ struct BlockSums {
     const MetricConstants& k,
     double* rates,
     BlockSums* block_sums = nullptr) noexcept {
-    return metric_pass(serving, total, n, k, rates, block_sums);
+    return metric_pass<8>(serving, total, n, k, rates, block_sums);
 }
 [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx2(
     const double* serving,
@@ -577,7 +655,7 @@ struct BlockSums {
     const MetricConstants& k,
     double* rates,
     BlockSums* block_sums = nullptr) noexcept {
-    return metric_pass(serving, total, n, k, rates, block_sums);
+    return metric_pass<4>(serving, total, n, k, rates, block_sums);
 }
 [[gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_baseline(
     const double* serving,
@@ -586,7 +664,7 @@ struct BlockSums {
     const MetricConstants& k,
     double* rates,
     BlockSums* block_sums = nullptr) noexcept {
-    return metric_pass(serving, total, n, k, rates, block_sums);
+    return metric_pass<2>(serving, total, n, k, rates, block_sums);
 }
 
 [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums
@@ -598,7 +676,7 @@ metric_delta_pass_avx512(const double* serving,
                          const MetricConstants& k,
                          const BlockSums* base,
                          double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
+    return metric_delta_pass<8>(serving, total, n, blocks, block_count, k, base, rates);
 }
 [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_avx2(
     const double* serving,
@@ -609,7 +687,7 @@ metric_delta_pass_avx512(const double* serving,
     const MetricConstants& k,
     const BlockSums* base,
     double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
+    return metric_delta_pass<4>(serving, total, n, blocks, block_count, k, base, rates);
 }
 [[gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_baseline(
     const double* serving,
@@ -620,7 +698,7 @@ metric_delta_pass_avx512(const double* serving,
     const MetricConstants& k,
     const BlockSums* base,
     double* rates) noexcept {
-    return metric_delta_pass(serving, total, n, blocks, block_count, k, base, rates);
+    return metric_delta_pass<2>(serving, total, n, blocks, block_count, k, base, rates);
 }
 
 //! 2 with AVX-512F, 1 with AVX2, else 0; asked once.
