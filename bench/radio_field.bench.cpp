@@ -325,8 +325,8 @@ BENCHMARK(BM_Field_IncrementalReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsReference)->Unit(benchmark::kMillisecond);
 
 // The clones other CPUs run, measured on this one (same numbers, tested): the metric pass on
-// AVX2 (4 lanes) and on baseline SSE2 (2 lanes), and the scalar combination of the maps. Each
-// is compared with the scalar baselines above.
+// AVX2 (4 lanes) and on baseline SSE2 (2 lanes), the combination of the maps on AVX2 and the
+// scalar one of older CPUs. Compare with the scalar baselines above.
 void metric_pass_clone(benchmark::State& state, int level) {
     World& w = world();
     const radio::detail::MetricConstants k = radio::detail::metric_constants(w.metric_params);
@@ -345,7 +345,7 @@ void BM_Field_MetricsOnly_Avx2Clone(benchmark::State& state) {
 void BM_Field_MetricsOnly_Sse2Clone(benchmark::State& state) {
     metric_pass_clone(state, 0);
 }
-void BM_Field_ComposeOnly_ScalarClone(benchmark::State& state) {
+void compose_clone(benchmark::State& state, int level) {
     World& w = world();
     std::vector<const float*> gains;
     for (const auto& m : w.maps) {
@@ -355,14 +355,26 @@ void BM_Field_ComposeOnly_ScalarClone(benchmark::State& state) {
     std::vector<double> serving(w.cells.size());
     std::vector<double> total(w.cells.size());
     for (auto _ : state) {
-        radio::detail::compose_pass_baseline(gains.data(), gains.size(), serving.size(),
-                                             w.builder.params().eirp_mw(), serving.data(),
-                                             total.data(), nullptr, nullptr);
+        const double eirp = w.builder.params().eirp_mw();
+        if (level == 1) {
+            radio::detail::compose_pass_avx2(gains.data(), gains.size(), serving.size(), eirp,
+                                             serving.data(), total.data(), nullptr, nullptr);
+        } else {
+            radio::detail::compose_pass_baseline(gains.data(), gains.size(), serving.size(), eirp,
+                                                 serving.data(), total.data(), nullptr, nullptr);
+        }
         benchmark::DoNotOptimize(total.data());
     }
 }
+void BM_Field_ComposeOnly_Avx2Clone(benchmark::State& state) {
+    compose_clone(state, 1);
+}
+void BM_Field_ComposeOnly_ScalarClone(benchmark::State& state) {
+    compose_clone(state, 0);
+}
 BENCHMARK(BM_Field_MetricsOnly_Avx2Clone)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_MetricsOnly_Sse2Clone)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Field_ComposeOnly_Avx2Clone)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Field_ComposeOnly_ScalarClone)->Unit(benchmark::kMillisecond);
 
 void BM_Cache_Hit(benchmark::State& state) {

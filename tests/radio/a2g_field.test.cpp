@@ -344,6 +344,25 @@ TEST_CASE("combining gain maps equals the scalar loop bit for bit, with and with
                                                  nullptr, nullptr);
             CHECK(serving_baseline == serving);
             CHECK(total_baseline == total);
+            __builtin_cpu_init();
+            if (__builtin_cpu_supports("avx2")) {
+                // The AVX2 clone, with the serving UAV and fixed-point totals too.
+                std::vector<double> serving_avx2(cells);
+                std::vector<double> total_avx2(cells);
+                std::vector<std::int64_t> total_q(cells);
+                std::vector<std::uint16_t> server(cells);
+                radio::detail::compose_pass_avx2(gains.data(), uavs, cells, eirp,
+                                                 serving_avx2.data(), total_avx2.data(),
+                                                 total_q.data(), server.data());
+                CHECK(serving_avx2 == serving);
+                CHECK(total_avx2 == total);
+                CHECK(std::equal(server.begin(), server.end(), field.server().begin()));
+                radio::detail::compose_pass_avx2(gains.data(), uavs, cells, eirp,
+                                                 serving_avx2.data(), total_avx2.data(), nullptr,
+                                                 nullptr);
+                CHECK(serving_avx2 == serving);
+                CHECK(total_avx2 == total);
+            }
             for (std::size_t c = 0; c < cells; ++c) {
                 double best = 0.0;
                 std::size_t who = 0;

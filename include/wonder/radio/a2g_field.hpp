@@ -829,8 +829,7 @@ template <bool WithServer>
 }
 
 // Clones of compose_pass: AVX-512 with DQ has the float/double <-> int64 conversions in vector
-// form; every other CPU runs the scalar loop (an AVX2 clone would need the fixed-point conversion
-// done with integer shifts; not written yet).
+// form; AVX2 has its own clone below (compose_pass_narrow), older CPUs run the scalar loop.
 [[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline void
 compose_pass_avx512(const float* const* gains,
                     std::size_t maps,
@@ -861,6 +860,111 @@ compose_pass_avx512(const float* const* gains,
         compose_scalar<false>(gains, maps, 0, cells, eirp_mw, serving, total, total_q, server);
     }
 }
+using GainBits4 = std::uint64_t __attribute__((vector_size(32)));
+using FixedSums4 = std::int64_t __attribute__((vector_size(32)));
+
+//! Adds fixed_gain of 4 floats (given as their bits, widened) to `sum` with integer operations
+//! only, for CPUs without a vector float -> int64 conversion: a normal float m 2^(e - 150) (m the
+//! 24-bit significand, e the biased exponent) times 2^72 is m 2^(e - 78), so the truncated
+//! product is m shifted left by e - 78 or right by 78 - e. Zeros and subnormals shift right by
+//! at least 63, which gives 0, as the conversion does (their products are below 2^-54). (By
+//! reference: vectors passed by value would change the calling convention between clones.)
+[[gnu::always_inline]] inline void add_fixed_gains(const GainBits4& bits,
+                                                   FixedSums4& sum) noexcept {
+    using S = FixedSums4;
+    const S e = __builtin_bit_cast(S, (bits >> 23U) & 0xFFU);
+    const GainBits4 m = (bits & 0x7FFFFFU) | 0x800000U;
+    const S up = e - 78;
+    const S down = 78 - e;
+    const GainBits4 left = m << __builtin_bit_cast(GainBits4, up > 0 ? up : S{});
+    const GainBits4 right = m >> __builtin_bit_cast(GainBits4, down < 63 ? down : S{} + 63);
+    sum += __builtin_bit_cast(S, up >= 0 ? left : right);
+}
+
+//! compose_pass on AVX2 at its native width: the maximum and the serving UAV in 8 float lanes,
+//! the fixed-point sums in two vectors of 4 int64 (add_fixed_gains), and the int64 ->
+//! double conversion of the total per cell. Same numbers as compose_pass.
+template <bool WithServer>
+[[gnu::always_inline]] inline void compose_pass_narrow(const float* const* gains,
+                                                       std::size_t maps,
+                                                       std::size_t cells,
+                                                       double eirp_mw,
+                                                       double* serving,
+                                                       double* total,
+                                                       std::int64_t* total_q,
+                                                       std::uint16_t* server) noexcept {
+    using Floats = float __attribute__((vector_size(32)));
+    using Words = std::uint32_t __attribute__((vector_size(32)));
+    using Ints = std::int32_t __attribute__((vector_size(32)));
+    using HalfWords = std::uint32_t __attribute__((vector_size(16)));
+    using Sums = FixedSums4;
+    using HalfFloats = float __attribute__((vector_size(16)));
+    using Powers = double __attribute__((vector_size(32)));
+    Ints out_of_range{};
+    std::size_t c = 0;
+    for (; c + 8 <= cells; c += 8) {
+        Floats best{};
+        Ints who{};
+        Sums sum_lo{};
+        Sums sum_hi{};
+        for (std::size_t i = 0; i < maps; ++i) {
+            Floats g;
+            std::memcpy(&g, gains[i] + c, sizeof(g));
+            const Words bits = __builtin_bit_cast(Words, g);
+            out_of_range |= bits >= 0x39800000U;  // negative or >= 2^-12
+            const Ints better = g > best;
+            best = better ? g : best;
+            if constexpr (WithServer) {
+                who = better ? Ints{} + static_cast<std::int32_t>(i) : who;
+            }
+            // The halves loaded again from memory (cheaper than extracting them from g).
+            HalfWords lo;
+            HalfWords hi;
+            std::memcpy(&lo, gains[i] + c, sizeof(lo));
+            std::memcpy(&hi, gains[i] + c + 4, sizeof(hi));
+            add_fixed_gains(__builtin_convertvector(lo, GainBits4), sum_lo);
+            add_fixed_gains(__builtin_convertvector(hi, GainBits4), sum_hi);
+        }
+        const HalfFloats best_lo{best[0], best[1], best[2], best[3]};
+        const HalfFloats best_hi{best[4], best[5], best[6], best[7]};
+        const Powers s_lo = __builtin_convertvector(best_lo, Powers) * eirp_mw;
+        const Powers s_hi = __builtin_convertvector(best_hi, Powers) * eirp_mw;
+        std::memcpy(serving + c, &s_lo, sizeof(s_lo));
+        std::memcpy(serving + c + 4, &s_hi, sizeof(s_hi));
+        for (std::size_t j = 0; j < 4; ++j) {
+            total[c + j] = eirp_mw * static_cast<double>(sum_lo[j]) / fixed_gain_scale;
+            total[c + 4 + j] = eirp_mw * static_cast<double>(sum_hi[j]) / fixed_gain_scale;
+        }
+        if constexpr (WithServer) {
+            std::memcpy(total_q + c, &sum_lo, sizeof(sum_lo));
+            std::memcpy(total_q + c + 4, &sum_hi, sizeof(sum_hi));
+            for (std::size_t j = 0; j < 8; ++j) {
+                server[c + j] = static_cast<std::uint16_t>(who[j]);
+            }
+        }
+    }
+    for (std::size_t j = 0; j < 8; ++j) {
+        WONDER_ASSERT(out_of_range[j] == 0, "A2G gain within the fixed-point range");
+    }
+    compose_scalar<WithServer>(gains, maps, c, cells, eirp_mw, serving, total, total_q, server);
+}
+
+[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline void compose_pass_avx2(
+    const float* const* gains,
+    std::size_t maps,
+    std::size_t cells,
+    double eirp_mw,
+    double* serving,
+    double* total,
+    std::int64_t* total_q,
+    std::uint16_t* server) noexcept {
+    if (server != nullptr) {
+        compose_pass_narrow<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    } else {
+        compose_pass_narrow<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    }
+}
+
 //! compose_pass for the CPU this runs on.
 inline void compose_dispatch(std::span<const float* const> gains,
                              std::size_t cells,
@@ -873,6 +977,9 @@ inline void compose_dispatch(std::span<const float* const> gains,
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) {
         compose_pass_avx512(gains.data(), gains.size(), cells, eirp_mw, serving, total, total_q,
                             server);
+    } else if (__builtin_cpu_supports("avx2")) {
+        compose_pass_avx2(gains.data(), gains.size(), cells, eirp_mw, serving, total, total_q,
+                          server);
     } else {
         compose_pass_baseline(gains.data(), gains.size(), cells, eirp_mw, serving, total, total_q,
                               server);
