@@ -38,6 +38,31 @@ TEST_CASE("fields of any width round-trip and the bit count is exact") {
     }
 }
 
+TEST_CASE("the wire layout is least significant bit first, bit k in byte k / 8") {
+    // Independent reference: the stream built one bit at a time.
+    for (std::uint64_t seed = 0; seed < 50; ++seed) {
+        CAPTURE(seed);
+        Rng rng(derive_seed(seed, 3));
+        BitWriter writer;
+        std::vector<bool> expected;
+        for (int i = 0; i < 40; ++i) {
+            const auto width = static_cast<unsigned>(1 + rng.below(64));
+            const std::uint64_t value = rng();  // high bits beyond `width` must be dropped
+            writer.write(value, width);
+            for (unsigned b = 0; b < width; ++b) {
+                expected.push_back(((value >> b) & 1U) != 0);
+            }
+        }
+        const auto bytes = writer.bytes();
+        REQUIRE(bytes.size() == (expected.size() + 7) / 8);
+        for (std::size_t k = 0; k < bytes.size() * 8; ++k) {
+            const bool bit = ((std::to_integer<unsigned>(bytes[k / 8]) >> (k % 8)) & 1U) != 0;
+            CAPTURE(k);
+            REQUIRE(bit == (k < expected.size() && expected[k]));  // padding bits are 0
+        }
+    }
+}
+
 TEST_CASE("reading past the end is a protocol error, not garbage") {
     BitWriter writer;
     writer.write(5, 3);

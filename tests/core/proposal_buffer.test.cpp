@@ -17,20 +17,28 @@ TEST_CASE("ProposalBuffer::keep_top_k equals brute force with ties and duplicate
         Rng rng(seed);
         std::vector<Proposal<int>> items;
         const std::size_t count = rng.below(40);
+        // Odd seeds: 9 keys, each heard many times, so the head keep_top_k sorts first often
+        // holds fewer than k distinct keys and it must sort everything.
+        const bool heavy = seed % 2 == 1;
         for (std::size_t i = 0; i < count; ++i) {
             Proposal<int> p;
-            p.agent = AgentId{static_cast<std::uint32_t>(rng.below(5))};
-            p.candidate = CandidateIndex{static_cast<std::uint32_t>(rng.below(4))};
+            p.agent = AgentId{static_cast<std::uint32_t>(rng.below(heavy ? 3 : 5))};
+            p.candidate = CandidateIndex{static_cast<std::uint32_t>(rng.below(heavy ? 3 : 4))};
             // One key, one score (as in the protocol); three levels make ties common.
             p.score = static_cast<float>((p.agent.value() * 7 + p.candidate.value()) % 3);
             p.trajectory = static_cast<int>(p.agent.value() * 10 + p.candidate.value());
             p.latent.assign(4, static_cast<float>(p.trajectory));
             items.push_back(p);
-            if (rng.below(4) == 0) {
+            if (heavy) {
+                const std::size_t copies = rng.below(8);
+                for (std::size_t c = 0; c < copies; ++c) {
+                    items.push_back(p);
+                }
+            } else if (rng.below(4) == 0) {
                 items.push_back(items[rng.below(items.size())]);  // heard over a second path
             }
         }
-        const std::size_t k = 1 + rng.below(6);
+        const std::size_t k = 1 + rng.below(heavy ? 9 : 6);
 
         std::vector<Proposal<int>> expected = items;
         std::sort(expected.begin(), expected.end(), [](const auto& a, const auto& b) {
