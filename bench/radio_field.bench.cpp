@@ -72,6 +72,16 @@ World& world() {
     return w;
 }
 
+// The swarm's maps with UAV 3 moved to the spare point: the field of the full-recomputation rows.
+std::vector<const GainMap*> moved_swarm(const World& w) {
+    std::vector<const GainMap*> maps;
+    for (const auto& m : w.maps) {
+        maps.push_back(m.get());
+    }
+    maps[3] = w.spare.get();
+    return maps;
+}
+
 const Vec3 tx{350.0, 350.0, 70.0};
 
 void los_map(benchmark::State& state, LosMode mode) {
@@ -179,11 +189,7 @@ BENCHMARK(BM_GainMap_NaiveImageMethod)->Unit(benchmark::kMillisecond)->Iteration
 
 void BM_Field_FullRecompute(benchmark::State& state) {
     World& w = world();
-    std::vector<const GainMap*> maps;
-    for (const auto& m : w.maps) {
-        maps.push_back(m.get());
-    }
-    maps[3] = w.spare.get();
+    const std::vector<const GainMap*> maps = moved_swarm(w);
     std::vector<double> serving;
     std::vector<double> total;
     std::vector<double> scratch;
@@ -196,11 +202,7 @@ void BM_Field_FullRecompute(benchmark::State& state) {
 // before it was vectorised), then the reference metrics.
 void BM_Field_FullRecomputeReference(benchmark::State& state) {
     World& w = world();
-    std::vector<const GainMap*> maps;
-    for (const auto& m : w.maps) {
-        maps.push_back(m.get());
-    }
-    maps[3] = w.spare.get();
+    const std::vector<const GainMap*> maps = moved_swarm(w);
     const double eirp = w.builder.params().eirp_mw();
     const std::size_t cells = w.cells.size();
     std::vector<double> serving(cells);
@@ -225,11 +227,7 @@ void BM_Field_FullRecomputeReference(benchmark::State& state) {
 // The first half of BM_Field_FullRecompute on its own.
 void BM_Field_ComposeOnly(benchmark::State& state) {
     World& w = world();
-    std::vector<const GainMap*> maps;
-    for (const auto& m : w.maps) {
-        maps.push_back(m.get());
-    }
-    maps[3] = w.spare.get();
+    const std::vector<const GainMap*> maps = moved_swarm(w);
     std::vector<double> serving;
     std::vector<double> total;
     for (auto _ : state) {
@@ -348,10 +346,9 @@ void BM_Field_MetricsOnly_Sse2Clone(benchmark::State& state) {
 void compose_clone(benchmark::State& state, int level) {
     World& w = world();
     std::vector<const float*> gains;
-    for (const auto& m : w.maps) {
+    for (const GainMap* m : moved_swarm(w)) {
         gains.push_back(m->gain.data());
     }
-    gains[3] = w.spare->gain.data();
     std::vector<double> serving(w.cells.size());
     std::vector<double> total(w.cells.size());
     for (auto _ : state) {
