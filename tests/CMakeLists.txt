@@ -48,7 +48,7 @@ if(TARGET wonder::radio)
   wonder_test_suite(radio LIBS wonder::radio ODR odr.cpp)
 endif()
 if(TARGET wonder::learn)
-  wonder_test_suite(learn LIBS wonder::learn ODR odr.cpp)
+  wonder_test_suite(learn LIBS wonder::learn ODR odr.cpp learn/odr_learn.cpp)
 endif()
 
 add_subdirectory(package)
