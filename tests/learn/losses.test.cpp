@@ -87,6 +87,29 @@ TEST_CASE("normalised alignment: 0 for parallel latents, 4 for opposite, gradien
     CHECK(grad.allFinite());
 }
 
+TEST_CASE("coherence loss: weighted pair distances, closed form and finite differences") {
+    // Two candidates with orthogonal unit latents and endpoints 0.5 apart (L1): each ordered
+    // pair contributes exp(-0.5 / 0.25) * 2, and the mean over the two ordered pairs is that.
+    Eigen::MatrixXd z(2, 2);
+    z << 1.0, 0.0, 0.0, 3.0;
+    Eigen::MatrixXd p(2, 2);
+    p << 0.0, 0.25, 0.0, 0.25;
+    CHECK(coherence(z, p, 0.25, 0.0) == doctest::Approx(std::exp(-2.0) * 2.0));
+    const std::uint64_t seed = derive_seed(43, 4);
+    CAPTURE(seed);
+    Rng rng(seed);
+    const Eigen::MatrixXd latents = random_matrix(rng, 4, 5, 1.0);
+    const Eigen::MatrixXd endpoints = random_matrix(rng, 2, 5, 0.5);
+    Eigen::MatrixXd grad;
+    (void)coherence(latents, endpoints, 0.25, 1e-8, &grad);
+    const Eigen::MatrixXd numeric = numeric_gradient(
+        [&](const Eigen::MatrixXd& x) { return coherence(x, endpoints, 0.25, 1e-8); }, latents);
+    CHECK((grad - numeric).cwiseAbs().maxCoeff() <= 1e-7);
+    CHECK(coherence(latents.leftCols(1), endpoints.leftCols(1)) == 0.0);
+    CHECK_THROWS_WITH_AS((void)coherence(latents, endpoints.leftCols(4)),
+                         doctest::Contains("5 latents of dimension 4 for 4 endpoints"), Error);
+}
+
 TEST_CASE("ranking loss: log n for equal scores, softmax gradient, stable for large scores") {
     const Eigen::VectorXd equal = Eigen::VectorXd::Constant(4, 0.3);
     CHECK(softmax_cross_entropy(equal, 2) == doctest::Approx(std::log(4.0)));

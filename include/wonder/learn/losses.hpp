@@ -5,6 +5,7 @@
 //! - huber: the reconstruction loss of `eq:target_reconstruction_loss` (mean over entries).
 //! - normalised_alignment: `eq:alignment_loss`, || z/|z| - sg(z+/|z+|) ||^2 per column, mean
 //!   over columns; the gradient flows into z only (stop-gradient on the target).
+//! - coherence: `eq:coherence_loss`, nearby endpoints pulled to nearby normalised target latents.
 //! - softmax_cross_entropy: `eq:ranking_loss`, -log softmax(s / sigma)[k*] over one pool.
 //! Gradients are derived by hand; tests/learn/losses.test.cpp checks them by finite differences.
 #ifndef WONDER_LEARN_LOSSES_HPP
@@ -26,6 +27,20 @@ inline void check_same_shape(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                              a.cols(), ", target ", b.rows(), "x", b.cols(),
                              " (need the same, non-empty shape)");
     }
+}
+
+//! dL/dz for u = z / (|z| + eps) given g = dL/du: g/d - z (z . g) / (|z| d^2), d = |z| + eps
+//! (the second term vanishes at z = 0).
+[[nodiscard]] inline Eigen::VectorXd normalise_backward(const Eigen::VectorXd& z,
+                                                        const Eigen::VectorXd& g,
+                                                        double eps) {
+    const double norm = z.norm();
+    const double d = norm + eps;
+    Eigen::VectorXd out = g / d;
+    if (norm > 0.0) {
+        out -= z * (z.dot(g) / (norm * d * d));
+    }
+    return out;
 }
 }  // namespace detail
 
@@ -64,24 +79,66 @@ inline void check_same_shape(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
         grad->resize(z.rows(), z.cols());
     }
     for (Eigen::Index c = 0; c < z.cols(); ++c) {
-        const double norm = z.col(c).norm();
-        const double d = norm + eps;
-        const Eigen::VectorXd u = z.col(c) / d;
+        const Eigen::VectorXd u = z.col(c) / (z.col(c).norm() + eps);
         const Eigen::VectorXd t = target.col(c) / (target.col(c).norm() + eps);
         const Eigen::VectorXd diff = u - t;
         sum += diff.squaredNorm();
         if (grad != nullptr) {
-            // u = z / (|z| + eps): du/dz = I/d - z z^T / (|z| d^2), so with g = 2 (u - t):
-            // dL/dz = g/d - z (z . g) / (|z| d^2)  (the second term vanishes at z = 0).
-            const Eigen::VectorXd g = 2.0 * diff / cols;
-            Eigen::VectorXd out = g / d;
-            if (norm > 0.0) {
-                out -= z.col(c) * (z.col(c).dot(g) / (norm * d * d));
-            }
-            grad->col(c) = out;
+            grad->col(c) = detail::normalise_backward(z.col(c), 2.0 * diff / cols, eps);
         }
     }
     return sum / cols;
+}
+
+//! `eq:coherence_loss` for one UAV and round: the mean over ordered pairs k != k' of
+//! exp(-|p_k - p_k'|_1 / tau) |u_k - u_k'|^2, u = z+/(|z+| + eps) the normalised target latents
+//! (columns of `latents`) and p the trajectories' endpoints (columns of `endpoints`, in the
+//! units tau is given in; SPEC: tau_coh = 0.25). Writes dL/dlatents to `grad` when it is not
+//! null. Fewer than two candidates give 0.
+[[nodiscard]] inline double coherence(const Eigen::MatrixXd& latents,
+                                      const Eigen::MatrixXd& endpoints,
+                                      double tau = 0.25,
+                                      double eps = 1e-8,
+                                      Eigen::MatrixXd* grad = nullptr) {
+    if (latents.cols() != endpoints.cols() || latents.rows() == 0 || endpoints.rows() == 0) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "coherence loss: ", latents.cols(),
+                             " latents of dimension ", latents.rows(), " for ", endpoints.cols(),
+                             " endpoints of dimension ", endpoints.rows());
+    }
+    if (!(tau > 0.0) || !std::isfinite(tau)) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "coherence loss: tau ", tau,
+                             " (need a positive finite value)");
+    }
+    const Eigen::Index k = latents.cols();
+    if (grad != nullptr) {
+        grad->setZero(latents.rows(), k);
+    }
+    if (k < 2) {
+        return 0.0;
+    }
+    Eigen::MatrixXd u(latents.rows(), k);
+    for (Eigen::Index c = 0; c < k; ++c) {
+        u.col(c) = latents.col(c) / (latents.col(c).norm() + eps);
+    }
+    const double pairs = static_cast<double>(k * (k - 1));
+    double sum = 0.0;
+    Eigen::MatrixXd du = Eigen::MatrixXd::Zero(latents.rows(), k);
+    for (Eigen::Index a = 0; a < k; ++a) {
+        for (Eigen::Index b = a + 1; b < k; ++b) {
+            const double w =
+                std::exp(-(endpoints.col(a) - endpoints.col(b)).lpNorm<1>() / tau) / pairs;
+            const Eigen::VectorXd diff = u.col(a) - u.col(b);
+            sum += 2.0 * w * diff.squaredNorm();  // (a, b) and (b, a)
+            du.col(a) += 4.0 * w * diff;
+            du.col(b) -= 4.0 * w * diff;
+        }
+    }
+    if (grad != nullptr) {
+        for (Eigen::Index c = 0; c < k; ++c) {
+            grad->col(c) = detail::normalise_backward(latents.col(c), du.col(c), eps);
+        }
+    }
+    return sum;
 }
 
 //! -log softmax(scores / sigma)[target] over one pool of scores (eq:ranking_loss for one UAV
