@@ -58,6 +58,11 @@ if(WONDER_WITH_LEARN)
   include(cmake/WonderLearn.cmake)
 endif()
 
+# ---- wonder::learned: the learned methods on the simulator (radio + learn) ------------------
+if(WONDER_WITH_RADIO AND WONDER_WITH_LEARN)
+  include(cmake/WonderLearned.cmake)
+endif()
+
 # ---- Warnings for our own programs only, never for the exported targets ----------------------
 add_library(wonder_project_settings INTERFACE)
 target_compile_options(wonder_project_settings INTERFACE -Wall -Wextra -Wpedantic -Wshadow

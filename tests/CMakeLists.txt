@@ -50,5 +50,8 @@ endif()
 if(TARGET wonder::learn)
   wonder_test_suite(learn LIBS wonder::learn ODR odr.cpp learn/odr_learn.cpp)
 endif()
+if(TARGET wonder::learned)
+  wonder_test_suite(learned LIBS wonder::learned ODR odr.cpp)
+endif()
 
 add_subdirectory(package)

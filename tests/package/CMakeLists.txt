@@ -8,6 +8,9 @@ endif()
 if(TARGET wonder::learn)
   list(APPEND components learn)
 endif()
+if(TARGET wonder::learned)
+  list(APPEND components learned)
+endif()
 string(REPLACE ";" "," components_arg "${components}")
 add_test(NAME package/find_package_consumer
   COMMAND "${CMAKE_COMMAND}"
