@@ -354,6 +354,64 @@ public:
     }
 };
 
+namespace detail {
+
+//! The Decision of a finished negotiation: its plan, through the connectivity guard (file
+//! comment, layer 2) when `guard` is set, with the negotiation's statistics. `evaluations` is
+//! what the world model spent (exact evaluations; 0 for a learned one).
+[[nodiscard]] inline Decision negotiated_decision(RadioEnvironment& env,
+                                                  const NegotiationResult<Trajectory>& result,
+                                                  std::size_t evaluations,
+                                                  bool guard) {
+    const std::size_t n = env.agent_count();
+    Decision d;
+    d.stats.negotiated = true;
+    d.stats.commits = result.commits.size();
+    d.stats.rounds = result.rounds_run;
+    d.stats.proposals = result.traffic.total_proposals();
+    d.stats.bits = result.traffic.total_bits();
+    d.plan = result.plan;
+    PlanValue v = env.evaluate(d.plan);
+    ++evaluations;
+    const double target = std::min(1.0, env.network().connectivity);
+    if (guard && v.connectivity < target - 1e-12) {
+        d.stats.repaired = true;
+        JointPlan rebuilt(n);
+        std::vector<std::size_t> order;
+        std::vector<bool> seen(n, false);
+        for (const auto& c : result.commits) {
+            order.push_back(c.agent.index());
+            seen[c.agent.index()] = true;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!seen[i] && d.plan.has_choice(agent_at(i))) {
+                order.push_back(i);
+            }
+        }
+        for (const std::size_t i : order) {
+            JointPlan trial = rebuilt.with(agent_at(i), *d.plan.choice(agent_at(i)));
+            const PlanValue tv = env.evaluate(trial);
+            ++evaluations;
+            if (tv.connectivity >= target - 1e-12) {
+                rebuilt = std::move(trial);
+            } else {
+                ++d.stats.dropped;
+            }
+        }
+        d.plan = std::move(rebuilt);
+        v = env.evaluate(d.plan);
+        ++evaluations;
+    }
+    d.stats.evaluations = evaluations;
+    d.stats.planned_score = v.score;
+    d.stats.planned_connectivity = v.connectivity;
+    d.stats.moved = moved_count(env, d.plan);
+    d.steps = steps_of(env, d.plan);
+    return d;
+}
+
+}  // namespace detail
+
 //! WONDER with the oracle world model, over wonder::Negotiator; `Pol` is the election. With
 //! `guard`, the assembled plan goes through the connectivity guard (file comment, layer 2).
 template <class Pol>
@@ -365,55 +423,11 @@ public:
     }
 
     [[nodiscard]] Decision decide(RadioEnvironment& env, const DecisionContext& ctx) override {
-        const std::size_t n = env.agent_count();
         ConnectivityOracle model(env);
         NegotiationParams params = params_;
         params.seed = ctx.seed;
         negotiator_.run(env, model, policy_, params, result_);
-        Decision d;
-        d.stats.negotiated = true;
-        d.stats.commits = result_.commits.size();
-        d.stats.rounds = result_.rounds_run;
-        d.stats.proposals = result_.traffic.total_proposals();
-        d.stats.bits = result_.traffic.total_bits();
-        d.plan = result_.plan;
-        PlanValue v = env.evaluate(d.plan);
-        std::size_t evaluations = model.evaluations() + 1;
-        const double target = std::min(1.0, env.network().connectivity);
-        if (guard_ && v.connectivity < target - 1e-12) {
-            d.stats.repaired = true;
-            JointPlan rebuilt(n);
-            std::vector<std::size_t> order;
-            std::vector<bool> seen(n, false);
-            for (const auto& c : result_.commits) {
-                order.push_back(c.agent.index());
-                seen[c.agent.index()] = true;
-            }
-            for (std::size_t i = 0; i < n; ++i) {
-                if (!seen[i] && d.plan.has_choice(agent_at(i))) {
-                    order.push_back(i);
-                }
-            }
-            for (const std::size_t i : order) {
-                JointPlan trial = rebuilt.with(agent_at(i), *d.plan.choice(agent_at(i)));
-                const PlanValue tv = env.evaluate(trial);
-                ++evaluations;
-                if (tv.connectivity >= target - 1e-12) {
-                    rebuilt = std::move(trial);
-                } else {
-                    ++d.stats.dropped;
-                }
-            }
-            d.plan = std::move(rebuilt);
-            v = env.evaluate(d.plan);
-            ++evaluations;
-        }
-        d.stats.evaluations = evaluations;
-        d.stats.planned_score = v.score;
-        d.stats.planned_connectivity = v.connectivity;
-        d.stats.moved = detail::moved_count(env, d.plan);
-        d.steps = detail::steps_of(env, d.plan);
-        return d;
+        return detail::negotiated_decision(env, result_, model.evaluations(), guard_);
     }
 
     //! The negotiation result of the last decision.

@@ -1,0 +1,67 @@
+//! @file methods.hpp
+//! @brief The learned closed-loop methods, registered into radio::MethodRegistry like the
+//! built-in ones:
+//! - `wonder-jepa`: WONDER with the JEPA world model (JepaRadioModel): each UAV scores its
+//!   feasible set with the learned model, proposals are negotiated over the A2A graph
+//!   (wonder::Negotiator, K_c, K_dep, R), the election is the greedy one on the learned scores,
+//!   and the assembled plan goes through the same connectivity guard as `wonder-oracle`
+//!   (radio/methods.hpp, layer 2).
+//! The election actor (election_actor.hpp) is not trained by any command yet, so no method
+//! uses it.
+#ifndef WONDER_LEARNED_METHODS_HPP
+#define WONDER_LEARNED_METHODS_HPP
+
+#include <memory>
+#include <utility>
+
+#include <wonder/core/params.hpp>
+#include <wonder/error.hpp>
+#include <wonder/learn/jepa.hpp>
+#include <wonder/learned/jepa_radio_model.hpp>
+#include <wonder/negotiation/negotiate.hpp>
+#include <wonder/radio/methods.hpp>
+#include <wonder/radio/radio_environment.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+
+namespace wonder::learned {
+
+//! WONDER with the JEPA world model, greedy election, connectivity guard.
+class WonderJepaMethod final : public radio::Method {
+public:
+    WonderJepaMethod(std::shared_ptr<const learn::JepaWorldModel> model, NegotiationParams params)
+        : model_(std::move(model)), params_(params) {
+        if (!model_) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "wonder-jepa needs a world model");
+        }
+        params_.validate();
+    }
+
+    [[nodiscard]] radio::Decision decide(radio::RadioEnvironment& env,
+                                         const radio::DecisionContext& ctx) override {
+        const JepaRadioModel model(env, *model_);
+        NegotiationParams params = params_;
+        params.seed = ctx.seed;
+        negotiator_.run(env, model, reference::GreedyPolicy{}, params, result_);
+        return radio::detail::negotiated_decision(env, result_, 0, true);
+    }
+
+private:
+    std::shared_ptr<const learn::JepaWorldModel> model_;
+    NegotiationParams params_;
+    Negotiator<radio::RadioEnvironment, JepaRadioModel, reference::GreedyPolicy> negotiator_;
+    NegotiationResult<radio::Trajectory> result_;
+};
+
+//! Adds the learned methods backed by `model` to `registry`.
+inline void add_learned_methods(radio::MethodRegistry& registry,
+                                std::shared_ptr<const learn::JepaWorldModel> model) {
+    registry.add("wonder-jepa",
+                 "WONDER, JEPA world model (learned), greedy election and connectivity guard",
+                 [model](const radio::MethodOptions& o) {
+                     return std::make_unique<WonderJepaMethod>(model, o.negotiation);
+                 });
+}
+
+}  // namespace wonder::learned
+
+#endif  // WONDER_LEARNED_METHODS_HPP
