@@ -1,8 +1,13 @@
-# The wonder command-line program: run, eval, gap, payload, scene.
+# The wonder command-line program: run, eval, gap, payload, scene, train.
 add_executable(wonder_cli main.cpp)
 set_target_properties(wonder_cli PROPERTIES OUTPUT_NAME wonder)
 add_executable(wonder::cli ALIAS wonder_cli)
 target_link_libraries(wonder_cli PRIVATE CLI11::CLI11 wonder::radio wonder_project_settings)
+# With the learned component: `wonder train` and --model (the wonder-jepa method).
+if(TARGET wonder::learned)
+  target_link_libraries(wonder_cli PRIVATE wonder::learned)
+  target_compile_definitions(wonder_cli PRIVATE WONDER_HAVE_LEARNED)
+endif()
 install(TARGETS wonder_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Bad input must give a message naming the problem and a non-zero exit, never a crash.
@@ -14,7 +19,14 @@ if(WONDER_BUILD_TESTS)
     "negative_seed|run --seed -1 --no-png -q|--seed: must be a non-negative integer \\(got -1\\)"
     "unknown_flag|run --no-such-flag|The following argument was not expected: --no-such-flag"
     "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
-    "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty")
+    "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty"
+    "jepa_without_model|run --method wonder-jepa --no-png -q|learned methods need --model FILE")
+  if(TARGET wonder::learned)
+    list(APPEND wonder_cli_bad_input
+      "missing_model|run --model /nonexistent/model.wnn --no-png -q|cannot open model file /nonexistent/model.wnn"
+      "train_zero_epochs|train --epochs 0 -q|--epochs must be between 1 and 100000 \\(got 0\\)"
+      "train_bad_behaviour|train --behaviour nope -q|unknown method 'nope'")
+  endif()
   foreach(entry IN LISTS wonder_cli_bad_input)
     string(REPLACE "|" ";" parts "${entry}")
     list(GET parts 0 name)
@@ -32,4 +44,15 @@ if(WONDER_BUILD_TESTS)
   set_tests_properties(cli/help PROPERTIES PASS_REGULAR_EXPRESSION "--method")
   add_test(NAME cli/payload COMMAND wonder_cli payload)
   set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
+  if(TARGET wonder::learned)
+    # Stage 1 end to end at a tiny size, then an episode with the model it wrote.
+    add_test(NAME cli/train_tiny COMMAND wonder_cli train --scenes 1 --seeds 0 --uavs 4
+      --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 -q --out train-tiny)
+    set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "wrote train-tiny/model.wnn")
+    add_test(NAME cli/run_with_tiny_model COMMAND wonder_cli run --method wonder-jepa
+      --model train-tiny/model.wnn --uavs 4 --warmup 5 --steps 5 --no-png -q --out run-tiny)
+    set_tests_properties(cli/run_with_tiny_model PROPERTIES FIXTURES_REQUIRED tiny_model
+      TIMEOUT 300 PASS_REGULAR_EXPRESSION "C = 1 at every synchronisation state")
+  endif()
 endif()

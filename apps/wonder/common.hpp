@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,6 +25,11 @@
 #include <wonder/radio/methods.hpp>
 #include <wonder/radio/radio_environment.hpp>
 #include <wonder/radio/scene_io.hpp>
+#ifdef WONDER_HAVE_LEARNED
+#include <wonder/learn/jepa.hpp>
+#include <wonder/learn/model_io.hpp>
+#include <wonder/learned/methods.hpp>
+#endif
 
 namespace wonder_cli {
 
@@ -204,8 +210,11 @@ struct EpisodeOptions {
     long long k_dep = 2;
     long long rounds = 3;
     long long threads = 0;
+    std::string model;  //!< a model file of `wonder train`: registers the learned methods
 
     void add_to(CLI::App& app) {
+        app.add_option("--model", model,
+                       "model file from `wonder train`; registers the learned method wonder-jepa");
         app.add_option("--uavs", uavs, "number of UAVs N")->capture_default_str();
         app.add_option("--warmup", warmup, "flocking warm-up steps T_w")->capture_default_str();
         app.add_option("--steps", steps, "steps of the evaluated method T_l")
@@ -256,11 +265,30 @@ struct EpisodeOptions {
     }
 };
 
+//! The built-in methods, and the learned ones when --model names a model file.
+inline MethodRegistry method_registry(const EpisodeOptions& o) {
+    MethodRegistry registry = builtin_methods();
+    if (!o.model.empty()) {
+#ifdef WONDER_HAVE_LEARNED
+        auto model = std::make_shared<const wonder::learn::JepaWorldModel>(
+            wonder::learn::JepaWorldModel::from_networks(wonder::learn::load_models(o.model)));
+        wonder::learned::add_learned_methods(registry, std::move(model));
+#else
+        fail(ErrorCode::invalid_argument,
+             "--model: this build has no learned methods "
+             "(configure with WONDER_WITH_LEARN=ON)");
+#endif
+    }
+    return registry;
+}
+
 //! Throws naming the method when the registry lacks it.
 inline void check_method(const MethodRegistry& registry, const std::string& name) {
     if (!registry.contains(name)) {
+        const bool learned = name.rfind("wonder-jepa", 0) == 0;
         fail(ErrorCode::invalid_argument, "unknown method '", name,
-             "' (known: ", registry.joined_names(), ")");
+             "' (known: ", registry.joined_names(), ")",
+             learned ? "; learned methods need --model FILE, which `wonder train` writes" : "");
     }
 }
 

@@ -19,6 +19,9 @@
 #include <wonder/version.hpp>
 
 #include "common.hpp"
+#ifdef WONDER_HAVE_LEARNED
+#include "train.hpp"
+#endif
 #include "render.hpp"
 
 // Pixel and table arithmetic mixes counts and coordinates throughout; explicit casts on every
@@ -47,7 +50,7 @@ struct RunOptions {
 };
 
 int cmd_run(const RunOptions& o) {
-    const MethodRegistry registry = builtin_methods();
+    const MethodRegistry registry = method_registry(o.episode);
     if (o.list) {
         for (const auto& e : registry.entries()) {
             std::printf("%-22s %s\n", e.name.c_str(), e.description.c_str());
@@ -229,7 +232,7 @@ const std::vector<Column>& columns() {
 }
 
 int cmd_eval(const EvalOptions& o) {
-    const MethodRegistry registry = builtin_methods();
+    const MethodRegistry registry = method_registry(o.episode);
     std::vector<std::string> methods = o.methods;
     if (methods.empty()) {
         for (const auto& e : registry.entries()) {
@@ -457,7 +460,7 @@ double median_of(std::vector<double> v) {
 }
 
 int cmd_gap(const GapOptions& o) {
-    const MethodRegistry registry = builtin_methods();
+    const MethodRegistry registry = method_registry(o.episode);
     check_method(registry, o.method);
     o.episode.validate();
     dg::ActiveRule rule = dg::ActiveRule::improving;
@@ -838,6 +841,43 @@ int main(int argc, char** argv) {
     payload_cmd->add_option("--k-dep", payload.setting.k_dep, "K_dep")->capture_default_str();
     payload_cmd->add_flag("--json", payload.json, "print JSON");
 
+#ifdef WONDER_HAVE_LEARNED
+    TrainOptions train;
+    auto* train_cmd = app.add_subcommand(
+        "train",
+        "pretrain the JEPA world model (alg:wonder_training stage 1) on the oracle's metric "
+        "changes at the synchronisation states of a behaviour's episodes; writes a model file");
+    train.scene.add_to(*train_cmd);
+    train.episode.add_to(*train_cmd);
+    train_cmd->add_option("--split", train.split, "train, validation or test")
+        ->capture_default_str();
+    train_cmd->add_option("--scenes", train.scenes, "first N scenes of the split (0: all)")
+        ->capture_default_str();
+    train_cmd->add_option("--seeds", train.seeds, "episode seeds")->capture_default_str();
+    train_cmd->add_option("--behaviour", train.behaviour, "method whose episodes give the states")
+        ->capture_default_str();
+    train_cmd
+        ->add_option("--contexts", train.contexts,
+                     "random committed contexts per UAV and state, besides the empty one")
+        ->capture_default_str();
+    train_cmd->add_option("--epochs", train.epochs, "passes over the samples")
+        ->capture_default_str();
+    train_cmd->add_option("--latent", train.latent, "latent dimension of z")->capture_default_str();
+    train_cmd->add_option("--hidden", train.hidden, "hidden width of the four networks")
+        ->capture_default_str();
+    train_cmd->add_option("--lr", train.learning_rate, "Adam learning rate")->capture_default_str();
+    train_cmd
+        ->add_option("--batch-groups", train.batch_groups,
+                     "(UAV, state, context) groups per mini-batch")
+        ->capture_default_str();
+    train_cmd->add_option("--seed", train.seed, "initialisation, contexts and shuffling")
+        ->check(non_negative())
+        ->capture_default_str();
+    train_cmd->add_option("--out,-o", train.out, "output directory")->capture_default_str();
+    train_cmd->add_flag("--json", train.json, "print the summary as JSON");
+    train_cmd->add_flag("--quiet,-q", train.quiet, "no progress bar");
+#endif
+
     SceneCmdOptions scene;
     auto* scene_cmd =
         app.add_subcommand("scene", "inspect a scene; window it; write it as OBJ or a PNG map");
@@ -864,6 +904,11 @@ int main(int argc, char** argv) {
         if (*scene_cmd) {
             return cmd_scene(scene);
         }
+#ifdef WONDER_HAVE_LEARNED
+        if (*train_cmd) {
+            return cmd_train(train);
+        }
+#endif
         // `wonder` alone runs the default episode, like `wonder run`.
         return cmd_run(run);
     } catch (const wonder::Error& e) {

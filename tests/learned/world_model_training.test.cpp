@@ -23,37 +23,12 @@ using namespace wonder::learned;
 
 namespace {
 
-// Share of groups whose oracle-best candidate is among the model's top 3 (recall@3).
+// recall@3 over every group, with the tab:params weights.
 double recall_at_3(const learn::JepaWorldModel& model, const WorldModelSamples& samples) {
     std::vector<std::uint32_t> all(samples.groups);
     std::iota(all.begin(), all.end(), 0U);
-    const learn::JepaBatch b = samples.batch(all);
-    const Eigen::MatrixXd pred = model.predict(b.features);
     const radio::MetricParams mp;
-    const Eigen::Map<const Eigen::VectorXd> w(mp.weights.data(), 7);
-    std::size_t hits = 0;
-    std::size_t groups = 0;
-    for (std::uint32_t g = 0; g < samples.groups; ++g) {
-        std::vector<Eigen::Index> cols;
-        for (Eigen::Index c = 0; c < b.features.cols(); ++c) {
-            if (b.group[static_cast<std::size_t>(c)] == g) {
-                cols.push_back(c);
-            }
-        }
-        Eigen::Index best = cols[0];
-        for (const Eigen::Index c : cols) {
-            if (w.dot(b.delta_mu.col(c)) > w.dot(b.delta_mu.col(best))) {
-                best = c;
-            }
-        }
-        std::vector<Eigen::Index> ranked = cols;
-        std::sort(ranked.begin(), ranked.end(), [&](Eigen::Index a, Eigen::Index c) {
-            return w.dot(pred.col(a)) > w.dot(pred.col(c));
-        });
-        hits += std::find(ranked.begin(), ranked.begin() + 3, best) != ranked.begin() + 3 ? 1U : 0U;
-        ++groups;
-    }
-    return static_cast<double>(hits) / static_cast<double>(groups);
+    return top_k_recall(model, samples, all, 3, mp.weights);
 }
 
 }  // namespace
