@@ -80,8 +80,8 @@ inline Image loss_figure(const std::vector<wonder::learn::JepaLoss>& curve) {
         }
     }
     img.draw_text(l + 10, t + h + 36,
-                  "black total, blue reconstruction, light blue target reconstruction, orange "
-                  "alignment, green coherence, red ranking",
+                  "black total, blue recon., light blue target recon., orange align., green "
+                  "coherence, red ranking",
                   colours::dark_grey);
     return img;
 }
