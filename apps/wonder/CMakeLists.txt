@@ -25,7 +25,8 @@ if(WONDER_BUILD_TESTS)
     list(APPEND wonder_cli_bad_input
       "missing_model|run --model /nonexistent/model.wnn --no-png -q|cannot open model file /nonexistent/model.wnn"
       "train_zero_epochs|train --epochs 0 -q|--epochs must be between 1 and 100000 \\(got 0\\)"
-      "train_bad_behaviour|train --behaviour nope -q|unknown method 'nope'")
+      "train_bad_behaviour|train --behaviour nope -q|unknown method 'nope'"
+      "train_bad_variant|train --variant vae -q|--variant must be jepa or dr \\(got 'vae'\\)")
   endif()
   foreach(entry IN LISTS wonder_cli_bad_input)
     string(REPLACE "|" ";" parts "${entry}")

@@ -210,11 +210,14 @@ struct EpisodeOptions {
     long long k_dep = 2;
     long long rounds = 3;
     long long threads = 0;
-    std::string model;  //!< a model file of `wonder train`: registers the learned methods
+    std::string model;     //!< a model file of `wonder train`: registers wonder-jepa
+    std::string dr_model;  //!< a model file of `wonder train --variant dr`: wonder-dr
 
     void add_to(CLI::App& app) {
         app.add_option("--model", model,
                        "model file from `wonder train`; registers the learned method wonder-jepa");
+        app.add_option("--dr-model", dr_model,
+                       "model file from `wonder train --variant dr`; registers wonder-dr");
         app.add_option("--uavs", uavs, "number of UAVs N")->capture_default_str();
         app.add_option("--warmup", warmup, "flocking warm-up steps T_w")->capture_default_str();
         app.add_option("--steps", steps, "steps of the evaluated method T_l")
@@ -268,14 +271,24 @@ struct EpisodeOptions {
 //! The built-in methods, and the learned ones when --model names a model file.
 inline MethodRegistry method_registry(const EpisodeOptions& o) {
     MethodRegistry registry = builtin_methods();
-    if (!o.model.empty()) {
+    if (!o.model.empty() || !o.dr_model.empty()) {
 #ifdef WONDER_HAVE_LEARNED
-        auto model = std::make_shared<const wonder::learn::JepaWorldModel>(
-            wonder::learn::JepaWorldModel::from_networks(wonder::learn::load_models(o.model)));
-        wonder::learned::add_learned_methods(registry, std::move(model));
+        const auto load = [](const std::string& path) {
+            return std::make_shared<const wonder::learn::JepaWorldModel>(
+                wonder::learn::JepaWorldModel::from_networks(wonder::learn::load_models(path)));
+        };
+        if (!o.model.empty()) {
+            wonder::learned::add_learned_method(registry, load(o.model));
+        }
+        if (!o.dr_model.empty()) {
+            wonder::learned::add_learned_method(
+                registry, load(o.dr_model), "wonder-dr",
+                "WONDER w/o JEPA: direct-ranking world model (no alignment), greedy election, "
+                "connectivity guard");
+        }
 #else
         fail(ErrorCode::invalid_argument,
-             "--model: this build has no learned methods "
+             "--model, --dr-model: this build has no learned methods "
              "(configure with WONDER_WITH_LEARN=ON)");
 #endif
     }
@@ -285,10 +298,12 @@ inline MethodRegistry method_registry(const EpisodeOptions& o) {
 //! Throws naming the method when the registry lacks it.
 inline void check_method(const MethodRegistry& registry, const std::string& name) {
     if (!registry.contains(name)) {
-        const bool learned = name.rfind("wonder-jepa", 0) == 0;
+        const bool learned = name == "wonder-jepa" || name == "wonder-dr";
         fail(ErrorCode::invalid_argument, "unknown method '", name,
              "' (known: ", registry.joined_names(), ")",
-             learned ? "; learned methods need --model FILE, which `wonder train` writes" : "");
+             learned ? "; learned methods need --model FILE (wonder-jepa) or --dr-model FILE "
+                       "(wonder-dr), which `wonder train` writes"
+                     : "");
     }
 }
 

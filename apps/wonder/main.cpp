@@ -857,6 +857,10 @@ int main(int argc, char** argv) {
     train_cmd->add_option("--behaviour", train.behaviour, "method whose episodes give the states")
         ->capture_default_str();
     train_cmd
+        ->add_option("--variant", train.variant,
+                     "jepa, or dr (w/o JEPA: no alignment loss; load with --dr-model)")
+        ->capture_default_str();
+    train_cmd
         ->add_option("--contexts", train.contexts,
                      "random committed contexts per UAV and state, besides the empty one")
         ->capture_default_str();

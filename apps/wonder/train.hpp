@@ -29,6 +29,7 @@ struct TrainOptions {
     long long scenes = 2;
     std::string seeds = "0-1";
     std::string behaviour = "wonder-oracle";
+    std::string variant = "jepa";  //!< jepa, or dr (no alignment loss: `w/o JEPA`)
     long long contexts = 1;
     long long epochs = 30;
     long long latent = 32;
@@ -90,6 +91,9 @@ inline int cmd_train(const TrainOptions& o) {
     namespace fs = std::filesystem;
     using namespace wonder::learned;
     o.episode.validate();
+    if (o.variant != "jepa" && o.variant != "dr") {
+        fail(ErrorCode::invalid_argument, "--variant must be jepa or dr (got '", o.variant, "')");
+    }
     const MethodRegistry registry = method_registry(o.episode);
     check_method(registry, o.behaviour);
     const auto scene_count = EpisodeOptions::count(o.scenes, "--scenes", 0, 1000);
@@ -193,6 +197,9 @@ inline int cmd_train(const TrainOptions& o) {
     tp.groups_per_batch = batch_groups;
     tp.adam.learning_rate = o.learning_rate;
     tp.seed = o.seed;
+    if (o.variant == "dr") {
+        tp.loss.alignment_weight = 0.0;
+    }
     std::vector<wonder::learn::JepaLoss> curve;
     (void)train_world_model(
         model, train_set, tp, [&](std::size_t epoch, const wonder::learn::JepaLoss& l) {
@@ -219,7 +226,8 @@ inline int cmd_train(const TrainOptions& o) {
     }
     write_text(fs::path(o.out) / "curve.csv", csv);
     loss_figure(curve).write_png(fs::path(o.out) / "curve.png");
-    const Json summary{{"episodes", episodes},
+    const Json summary{{"variant", o.variant},
+                       {"episodes", episodes},
                        {"samples", samples.size()},
                        {"groups", samples.groups},
                        {"train_groups", train_groups.size()},
@@ -243,8 +251,10 @@ inline int cmd_train(const TrainOptions& o) {
                   << fmt("%.3f", recall_before) << " (untrained) -> " << fmt("%.3f", recall_after)
                   << ", training " << fmt("%.3f", recall_train) << "\n"
                   << "wrote " << model_path.string() << ", curve.csv, curve.png, summary.json\n"
-                  << "use it: wonder run --method wonder-jepa --model " << model_path.string()
-                  << "\n";
+                  << "use it: wonder run "
+                  << (o.variant == "dr" ? "--method wonder-dr --dr-model "
+                                        : "--method wonder-jepa --model ")
+                  << model_path.string() << "\n";
     }
     return 0;
 }

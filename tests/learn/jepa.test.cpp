@@ -36,7 +36,8 @@ JepaBatch make_batch(Rng& rng, Eigen::Index features) {
     b.delta_mu = Eigen::MatrixXd(7, 8);
     for (Eigen::Index c = 0; c < 8; ++c) {
         for (Eigen::Index m = 0; m < 7; ++m) {
-            b.delta_mu(m, c) = 0.3 * std::sin(b.features(m % features, c) * (1.0 + 0.2 * m));
+            b.delta_mu(m, c) =
+                0.3 * std::sin(b.features(m % features, c) * (1.0 + 0.2 * static_cast<double>(m)));
         }
     }
     b.endpoints = random_matrix(rng, 2, 8, 0.5);
@@ -133,6 +134,18 @@ TEST_CASE("JEPA terms are the losses of losses.hpp on the networks' outputs") {
     CHECK(l.coherence == doctest::Approx(coh));
     params.ranking_weight = 0.0;
     CHECK(model.loss(batch, params).ranking == 0.0);
+    // The DR variant: no alignment term, and no alignment gradient into the encoder.
+    params.alignment_weight = 0.0;
+    learn::JepaGradients dr = model.zero_gradients();
+    CHECK(model.loss(batch, params, &dr).alignment == 0.0);
+    params.alignment_weight = 1.0;
+    learn::JepaGradients full = model.zero_gradients();
+    (void)model.loss(batch, params, &full);
+    const Eigen::VectorXd enc_dr = learn::Mlp::gradients_to_vector(dr.encoder);
+    const Eigen::VectorXd enc_full = learn::Mlp::gradients_to_vector(full.encoder);
+    CHECK((enc_full - enc_dr).norm() > 0.0);
+    CHECK(learn::Mlp::gradients_to_vector(dr.predictor) ==
+          learn::Mlp::gradients_to_vector(full.predictor));
 }
 
 TEST_CASE("a tiny JEPA trained with Adam lowers its objective; the model file round-trips") {

@@ -19,7 +19,7 @@ TEST_CASE("wonder-jepa runs an episode through the registry and keeps connectivi
         learn::JepaShape{.feature_dim = deployment_input_size, .latent_dim = 8, .hidden = 16},
         derive_seed(71, 1));
     radio::MethodRegistry registry = radio::builtin_methods();
-    add_learned_methods(registry, model);
+    add_learned_method(registry, model);
     CHECK(registry.contains("wonder-jepa"));
     radio::EpisodeConfig config;
     config.uavs = 4;

@@ -59,6 +59,9 @@ struct JepaLossParams {
     double coherence_tau = 0.25;  //!< tau_coh, in the units of the endpoints
     double latent_eps = 1e-8;     //!< epsilon_z of the normalisations
     double ranking_weight = 1.0;  //!< weight of the auxiliary ranking term (0: off)
+    //! Weight of the alignment term: 1 for JEPA, 0 for the DR (direct ranking) variant, whose
+    //! deployment path learns from reconstruction and ranking alone (SPEC §3).
+    double alignment_weight = 1.0;
     //! sigma_score of eq:ranking_loss. It must be on the scale of the score differences
     //! between candidates (J moves by 1e-3 to 1e-2 per move on our scenes): a sigma far above
     //! them makes the ranking term push predictions apart at the expense of reconstruction.
@@ -161,8 +164,14 @@ public:
                                    grads != nullptr ? &d_mu_hat : nullptr);
         out.target_reconstruction = huber(mu_hat_plus, batch.delta_mu, params.huber_delta,
                                           grads != nullptr ? &d_mu_hat_plus : nullptr);
-        out.alignment = normalised_alignment(z, z_plus, params.latent_eps,
-                                             grads != nullptr ? &d_z_align : nullptr);
+        if (params.alignment_weight > 0.0) {
+            out.alignment = params.alignment_weight *
+                            normalised_alignment(z, z_plus, params.latent_eps,
+                                                 grads != nullptr ? &d_z_align : nullptr);
+            d_z_align *= params.alignment_weight;
+        } else {
+            d_z_align = Eigen::MatrixXd::Zero(z.rows(), z.cols());
+        }
 
         // Coherence and ranking per group; both are averaged over the groups.
         const std::map<std::uint32_t, std::vector<Eigen::Index>> groups = group_columns(batch);
@@ -284,6 +293,10 @@ private:
         if (params.metric_weights.size() != shape_.metric_dim) {
             wonder::detail::fail(ErrorCode::invalid_argument, params.metric_weights.size(),
                                  " metric weights for ", shape_.metric_dim, " metrics");
+        }
+        if (!(params.alignment_weight >= 0.0)) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "alignment weight ",
+                                 params.alignment_weight, " (need >= 0)");
         }
         if (!(params.ranking_weight >= 0.0)) {
             wonder::detail::fail(ErrorCode::invalid_argument, "ranking weight ",

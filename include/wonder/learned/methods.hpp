@@ -6,12 +6,15 @@
 //!   (wonder::Negotiator, K_c, K_dep, R), the election is the greedy one on the learned scores,
 //!   and the assembled plan goes through the same connectivity guard as `wonder-oracle`
 //!   (radio/methods.hpp, layer 2).
+//! - `wonder-dr`: the same with a world model trained without the alignment loss (`w/o JEPA`,
+//!   the direct-ranking variant; `wonder train --variant dr`).
 //! The election actor (election_actor.hpp) is not trained by any command yet, so no method
 //! uses it.
 #ifndef WONDER_LEARNED_METHODS_HPP
 #define WONDER_LEARNED_METHODS_HPP
 
 #include <memory>
+#include <string>
 #include <utility>
 
 #include <wonder/core/params.hpp>
@@ -52,14 +55,17 @@ private:
     NegotiationResult<radio::Trajectory> result_;
 };
 
-//! Adds the learned methods backed by `model` to `registry`.
-inline void add_learned_methods(radio::MethodRegistry& registry,
-                                std::shared_ptr<const learn::JepaWorldModel> model) {
-    registry.add("wonder-jepa",
-                 "WONDER, JEPA world model (learned), greedy election and connectivity guard",
-                 [model](const radio::MethodOptions& o) {
-                     return std::make_unique<WonderJepaMethod>(model, o.negotiation);
-                 });
+//! Registers WONDER with the learned world model `model` under `name` (`wonder-jepa` for a
+//! JEPA-trained model, `wonder-dr` for the direct-ranking variant trained without alignment).
+inline void add_learned_method(radio::MethodRegistry& registry,
+                               std::shared_ptr<const learn::JepaWorldModel> model,
+                               std::string name = "wonder-jepa",
+                               std::string description =
+                                   "WONDER, JEPA world model (learned), greedy election and "
+                                   "connectivity guard") {
+    registry.add(std::move(name), std::move(description), [model](const radio::MethodOptions& o) {
+        return std::make_unique<WonderJepaMethod>(model, o.negotiation);
+    });
 }
 
 }  // namespace wonder::learned
