@@ -13,20 +13,16 @@
 #include <wonder/error.hpp>
 #include <wonder/learn/election_actor.hpp>
 
+#include "learn/fixtures.hpp"
+
 using namespace wonder;
 using namespace wonder::learn;
+using wonder::learn::testing::numeric_gradient;
+using wonder::learn::testing::random_matrix;
 
 static_assert(Policy<LearnedElection, int>);
 
 namespace {
-
-Eigen::MatrixXd random_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols, double scale) {
-    Eigen::MatrixXd m(rows, cols);
-    for (Eigen::Index i = 0; i < m.size(); ++i) {
-        m(i) = scale * (2.0 * rng.uniform() - 1.0);
-    }
-    return m;
-}
 
 // Samples whose old log-probabilities put the ratio at exp(offset): inside the clip range for
 // small offsets, outside for large ones; advantages of both signs.
@@ -47,24 +43,6 @@ std::vector<ElectionSample> make_samples(const ElectionActor& actor,
         out.push_back(std::move(s));
     }
     return out;
-}
-
-Eigen::VectorXd numeric_gradient(Mlp& net, const std::function<double()>& f) {
-    const Eigen::VectorXd theta = net.parameters();
-    Eigen::VectorXd g(theta.size());
-    const double h = 1e-6;
-    for (Eigen::Index i = 0; i < theta.size(); ++i) {
-        Eigen::VectorXd t = theta;
-        t(i) += h;
-        net.set_parameters(t);
-        const double fp = f();
-        t(i) = theta(i) - h;
-        net.set_parameters(t);
-        const double fm = f();
-        g(i) = (fp - fm) / (2.0 * h);
-    }
-    net.set_parameters(theta);
-    return g;
 }
 
 }  // namespace

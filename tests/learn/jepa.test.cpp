@@ -15,18 +15,14 @@
 #include <wonder/learn/jepa.hpp>
 #include <wonder/learn/model_io.hpp>
 
+#include "learn/fixtures.hpp"
+
 using namespace wonder;
 using namespace wonder::learn;
+using wonder::learn::testing::numeric_gradient;
+using wonder::learn::testing::random_matrix;
 
 namespace {
-
-Eigen::MatrixXd random_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols, double scale) {
-    Eigen::MatrixXd m(rows, cols);
-    for (Eigen::Index i = 0; i < m.size(); ++i) {
-        m(i) = scale * (2.0 * rng.uniform() - 1.0);
-    }
-    return m;
-}
 
 // Two groups of 4 candidates; the metric change is a fixed function of the features so that
 // training has something to learn.
@@ -43,25 +39,6 @@ JepaBatch make_batch(Rng& rng, Eigen::Index features) {
     b.endpoints = random_matrix(rng, 2, 8, 0.5);
     b.group = {0, 0, 0, 0, 1, 1, 1, 1};
     return b;
-}
-
-// Central differences of f over the parameters of `net` (restored afterwards).
-Eigen::VectorXd numeric_gradient(Mlp& net, const std::function<double()>& f) {
-    const Eigen::VectorXd theta = net.parameters();
-    Eigen::VectorXd g(theta.size());
-    const double h = 1e-6;
-    for (Eigen::Index i = 0; i < theta.size(); ++i) {
-        Eigen::VectorXd t = theta;
-        t(i) += h;
-        net.set_parameters(t);
-        const double fp = f();
-        t(i) = theta(i) - h;
-        net.set_parameters(t);
-        const double fm = f();
-        g(i) = (fp - fm) / (2.0 * h);
-    }
-    net.set_parameters(theta);
-    return g;
 }
 
 }  // namespace

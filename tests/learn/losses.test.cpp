@@ -10,35 +10,12 @@
 #include <wonder/error.hpp>
 #include <wonder/learn/losses.hpp>
 
+#include "learn/fixtures.hpp"
+
 using namespace wonder;
 using namespace wonder::learn;
-
-namespace {
-
-Eigen::MatrixXd random_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols, double scale) {
-    Eigen::MatrixXd m(rows, cols);
-    for (Eigen::Index i = 0; i < m.size(); ++i) {
-        m(i) = scale * (2.0 * rng.uniform() - 1.0);
-    }
-    return m;
-}
-
-// Central differences of f at x, entry by entry.
-Eigen::MatrixXd numeric_gradient(const std::function<double(const Eigen::MatrixXd&)>& f,
-                                 const Eigen::MatrixXd& x) {
-    const double h = 1e-6;
-    Eigen::MatrixXd g(x.rows(), x.cols());
-    for (Eigen::Index i = 0; i < x.size(); ++i) {
-        Eigen::MatrixXd p = x;
-        Eigen::MatrixXd m = x;
-        p(i) += h;
-        m(i) -= h;
-        g(i) = (f(p) - f(m)) / (2.0 * h);
-    }
-    return g;
-}
-
-}  // namespace
+using wonder::learn::testing::numeric_gradient;
+using wonder::learn::testing::random_matrix;
 
 TEST_CASE("Huber loss: closed form on both branches and finite-difference gradient") {
     Eigen::MatrixXd p(1, 3);

@@ -11,20 +11,14 @@
 #include <wonder/error.hpp>
 #include <wonder/learn/mlp.hpp>
 
+#include "learn/fixtures.hpp"
+
 using namespace wonder;
 using namespace wonder::learn;
+using wonder::learn::testing::numeric_gradient;
+using wonder::learn::testing::random_matrix;
 
 namespace {
-
-Eigen::MatrixXd random_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols) {
-    Eigen::MatrixXd m(rows, cols);
-    for (Eigen::Index c = 0; c < cols; ++c) {
-        for (Eigen::Index r = 0; r < rows; ++r) {
-            m(r, c) = 2.0 * rng.uniform() - 1.0;
-        }
-    }
-    return m;
-}
 
 // A scalar loss of the outputs with a known gradient: L = sum(c .* y), dL/dy = c.
 double linear_loss(const Mlp& net, const Eigen::MatrixXd& x, const Eigen::MatrixXd& c) {

@@ -1,4 +1,5 @@
-// Shared by the tests of wonder::learned: a small procedural city and random placements.
+// Shared by the tests of wonder::learned: a small procedural city, and the radio tests' small
+// parameters and random placements.
 #ifndef WONDER_TESTS_LEARNED_FIXTURES_HPP
 #define WONDER_TESTS_LEARNED_FIXTURES_HPP
 
@@ -12,6 +13,8 @@
 #include <wonder/radio/mobility.hpp>
 #include <wonder/radio/radio_environment.hpp>
 
+#include "radio/environment_fixtures.hpp"
+
 namespace wonder::learned::testing {
 
 //! A 300 m procedural city with 5 m cells (small, so gain maps are cheap).
@@ -22,26 +25,8 @@ inline radio::Scene small_scene(std::uint64_t seed = 3) {
     return radio::generate_city(seed, p);
 }
 
-inline radio::RadioEnvironmentParams small_params() {
-    radio::RadioEnvironmentParams p;
-    p.threads = 2;
-    p.cache_bytes = std::size_t{64} << 20U;
-    return p;
-}
-
-inline std::vector<radio::LatticePoint> random_feasible(const radio::Lattice& lattice,
-                                                        std::size_t n,
-                                                        Rng& rng) {
-    std::vector<radio::LatticePoint> out;
-    while (out.size() < n) {
-        const radio::LatticePoint p{static_cast<std::int32_t>(rng.below(lattice.nx())),
-                                    static_cast<std::int32_t>(rng.below(lattice.ny()))};
-        if (lattice.feasible(p) && std::find(out.begin(), out.end(), p) == out.end()) {
-            out.push_back(p);
-        }
-    }
-    return out;
-}
+using radio::testing::random_feasible;
+using radio::testing::small_params;
 
 }  // namespace wonder::learned::testing
 

@@ -13,11 +13,14 @@
 #include <wonder/core/rng.hpp>
 #include <wonder/radio/radio_environment.hpp>
 
+#include "radio/environment_fixtures.hpp"
 #include "radio/physics_fixtures.hpp"
 
 using namespace wonder;
 using namespace wonder::radio;
+using wonder::radio::testing::random_feasible;
 using wonder::radio::testing::small_city;
+using wonder::radio::testing::small_params;
 using wonder::radio::testing::square_scene;
 
 static_assert(Environment<RadioEnvironment>);
@@ -26,25 +29,6 @@ static_assert(PlanEvaluator<RadioEnvironment>);
 static_assert(EncodableTrajectory<radio::Trajectory>);
 
 namespace {
-
-RadioEnvironmentParams small_params() {
-    RadioEnvironmentParams p;
-    p.threads = 2;
-    p.cache_bytes = std::size_t{64} << 20U;
-    return p;
-}
-
-std::vector<LatticePoint> random_feasible(const Lattice& lattice, std::size_t n, Rng& rng) {
-    std::vector<LatticePoint> out;
-    while (out.size() < n) {
-        const LatticePoint p{static_cast<std::int32_t>(rng.below(lattice.nx())),
-                             static_cast<std::int32_t>(rng.below(lattice.ny()))};
-        if (lattice.feasible(p) && std::find(out.begin(), out.end(), p) == out.end()) {
-            out.push_back(p);
-        }
-    }
-    return out;
-}
 
 void check_same(const Metrics& a, const Metrics& b) {
     for (std::size_t k = 0; k < metric_count; ++k) {

@@ -262,19 +262,10 @@ public:
     //! The actor held by the networks of a model file; throws wonder::Error naming a missing
     //! network or heads that do not fit together.
     [[nodiscard]] static ElectionActor from_networks(const std::vector<NamedMlp>& networks) {
-        const auto find = [&](const char* name) -> const Mlp& {
-            for (const NamedMlp& n : networks) {
-                if (n.name == name) {
-                    return n.network;
-                }
-            }
-            wonder::detail::fail(ErrorCode::parse_error, "model file has no network \"", name,
-                                 "\"");
-        };
         ElectionActor a;
-        a.proposal_ = find("election.proposal");
-        a.end_ = find("election.end");
-        a.critic_ = find("election.critic");
+        a.proposal_ = find_network(networks, "election.proposal");
+        a.end_ = find_network(networks, "election.end");
+        a.critic_ = find_network(networks, "election.critic");
         if (a.proposal_.input_size() < election_base_features ||
             a.end_.input_size() != a.proposal_.input_size() || a.proposal_.output_size() != 1 ||
             a.end_.output_size() != 1 || a.critic_.output_size() != 1) {

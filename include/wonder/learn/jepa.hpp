@@ -244,20 +244,11 @@ public:
     //! The model held by the networks of a model file (named as by named_networks()); throws
     //! wonder::Error naming a missing network or sizes that do not fit together.
     [[nodiscard]] static JepaWorldModel from_networks(const std::vector<NamedMlp>& networks) {
-        const auto find = [&](const char* name) -> const Mlp& {
-            for (const NamedMlp& n : networks) {
-                if (n.name == name) {
-                    return n.network;
-                }
-            }
-            wonder::detail::fail(ErrorCode::parse_error, "model file has no network \"", name,
-                                 "\"");
-        };
         JepaWorldModel m;
-        m.encoder_ = find("jepa.encoder");
-        m.predictor_ = find("jepa.predictor");
-        m.target_encoder_ = find("jepa.target_encoder");
-        m.target_predictor_ = find("jepa.target_predictor");
+        m.encoder_ = find_network(networks, "jepa.encoder");
+        m.predictor_ = find_network(networks, "jepa.predictor");
+        m.target_encoder_ = find_network(networks, "jepa.target_encoder");
+        m.target_predictor_ = find_network(networks, "jepa.target_predictor");
         m.shape_ = {m.encoder_.input_size(), m.predictor_.output_size(), m.encoder_.output_size(),
                     m.encoder_.shape().sizes.size() > 2 ? m.encoder_.shape().sizes[1] : 0};
         if (m.predictor_.input_size() != m.shape_.latent_dim ||

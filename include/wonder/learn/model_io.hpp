@@ -280,6 +280,18 @@ private:
     return out;
 }
 
+//! The network named `name` among those of a model file; throws wonder::Error (parse_error)
+//! naming it when the file has none.
+[[nodiscard]] inline const Mlp& find_network(const std::vector<NamedMlp>& networks,
+                                             std::string_view name) {
+    for (const NamedMlp& n : networks) {
+        if (n.name == name) {
+            return n.network;
+        }
+    }
+    wonder::detail::fail(ErrorCode::parse_error, "model file has no network \"", name, "\"");
+}
+
 //! Writes `networks` to `path`; throws wonder::Error (io_error) when it cannot.
 inline void save_models(const std::filesystem::path& path, std::span<const NamedMlp> networks) {
     const std::string bytes = encode_models(networks);
