@@ -48,14 +48,29 @@ struct WorldModelSamples {
 
     [[nodiscard]] std::size_t size() const noexcept { return group.size(); }
 
-    //! The samples of the given groups as a JEPA batch.
-    [[nodiscard]] learn::JepaBatch batch(std::span<const std::uint32_t> groups_wanted) const {
-        std::vector<std::size_t> cols;
+    //! The sample indices of every group id (one pass; the training loop builds it once).
+    [[nodiscard]] std::vector<std::vector<std::size_t>> members() const {
+        std::vector<std::vector<std::size_t>> out(groups);
         for (std::size_t s = 0; s < size(); ++s) {
-            if (std::binary_search(groups_wanted.begin(), groups_wanted.end(), group[s])) {
-                cols.push_back(s);
-            }
+            out.at(group[s]).push_back(s);
         }
+        return out;
+    }
+
+    //! The samples of the given groups (ascending ids) as a JEPA batch.
+    [[nodiscard]] learn::JepaBatch batch(std::span<const std::uint32_t> groups_wanted) const {
+        return batch(groups_wanted, members());
+    }
+
+    //! batch() with the group index of members() built beforehand.
+    [[nodiscard]] learn::JepaBatch batch(std::span<const std::uint32_t> groups_wanted,
+                                         const std::vector<std::vector<std::size_t>>& index) const {
+        std::vector<std::size_t> cols;
+        for (const std::uint32_t g : groups_wanted) {
+            const auto& m = index.at(g);
+            cols.insert(cols.end(), m.begin(), m.end());
+        }
+        std::sort(cols.begin(), cols.end());  // sample order, as a scan would give
         learn::JepaBatch b;
         const auto n = static_cast<Eigen::Index>(cols.size());
         b.features.resize(static_cast<Eigen::Index>(deployment_input_size), n);
@@ -220,6 +235,7 @@ inline std::vector<double> train_world_model(
     std::iota(order.begin(), order.end(), 0U);
     Rng rng(params.seed);
     std::vector<double> curve;
+    const std::vector<std::vector<std::size_t>> index = samples.members();
     for (std::size_t epoch = 0; epoch < params.epochs; ++epoch) {
         for (std::size_t i = order.size(); i > 1; --i) {  // Fisher-Yates with our generator
             std::swap(order[i - 1], order[rng.below(i)]);
@@ -232,7 +248,7 @@ inline std::vector<double> train_world_model(
                 order.begin() + static_cast<std::ptrdiff_t>(
                                     std::min(order.size(), at + params.groups_per_batch)));
             std::sort(wanted.begin(), wanted.end());
-            const learn::JepaBatch batch = samples.batch(wanted);
+            const learn::JepaBatch batch = samples.batch(wanted, index);
             learn::JepaGradients g = model.zero_gradients();
             const learn::JepaLoss l = model.loss(batch, params.loss, &g);
             const std::vector<const learn::MlpGradients*> gs{
