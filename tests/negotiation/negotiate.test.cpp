@@ -2,6 +2,7 @@
 // own guarantees: arrival-order independence, one global commit per round when K_dep covers the
 // subgraph graph, separation of simultaneous commits otherwise, exact payload accounting.
 #include <algorithm>
+#include <limits>
 #include <set>
 
 #include <doctest/doctest.h>
@@ -104,6 +105,64 @@ TEST_CASE("protocol equals the reference when scores tie everywhere") {
         check_same_result(protocol, oracle);
         check_same_rounds(seen_protocol.rounds, seen_oracle.rounds);
     }
+}
+
+TEST_CASE("excluded candidates are never proposed, committed or fallen back on") {
+    std::size_t emptied = 0;
+    std::size_t fallbacks = 0;
+    std::size_t bases = 0;
+    for (std::uint64_t index = 0; index < 80; ++index) {
+        const auto spec = test::varied_spec(3000 + index);
+        CAPTURE(index);
+        CAPTURE(spec.seed);
+        const ToyEnvironment env = test::make_environment(spec);
+        const OracleModel inner(env);
+        // Odd instances exclude what depends on the round's context; even ones a fixed set, so
+        // the fallback can be checked against it. Every fourth excludes almost everything.
+        const test::ExcludingModel<OracleModel<const ToyEnvironment>> model{
+            &inner, spec.seed, index % 4 == 0 ? 0.95 : 0.4, index % 2 == 1};
+        const Partition partition = Partition::cliques(a2a_graph(env));
+        RecordingObserver<reference::ToyCell> seen_protocol;
+        RecordingObserver<reference::ToyCell> seen_oracle;
+        const GreedyPolicy policy;
+        const auto protocol = negotiate(env, model, policy, spec.params, seen_protocol);
+        const auto oracle = reference::negotiate_centralised(env, model, policy, partition,
+                                                             spec.params, seen_oracle);
+        check_same_result(protocol, oracle);
+        check_same_rounds(seen_protocol.rounds, seen_oracle.rounds);
+        for (const auto& round : seen_protocol.rounds) {
+            for (const auto& local : round.local) {
+                emptied += local.empty() ? 1 : 0;
+                for (const auto& p : local) {
+                    CHECK(p.score != -std::numeric_limits<float>::infinity());
+                }
+            }
+        }
+        if (model.by_context || spec.params.fallback != Fallback::best_local) {
+            continue;
+        }
+        for (std::size_t i = 0; i < env.agent_count(); ++i) {
+            const AgentId agent = agent_at(i);
+            const auto choice = protocol.plan.choice(agent);
+            bool any_allowed = false;
+            for (std::size_t k = 0; k < env.candidates(agent).size(); ++k) {
+                any_allowed = any_allowed || !model.excludes(agent, k, 0);
+            }
+            if (protocol.source[i] == PlanSource::best_local) {
+                REQUIRE(choice.has_value());
+                CHECK_FALSE(model.excludes(agent, choice->index(), 0));
+                ++fallbacks;
+            } else if (protocol.source[i] == PlanSource::base) {
+                // Only an agent left with nothing allowed keeps its base plan.
+                CHECK_FALSE(any_allowed);
+                ++bases;
+            }
+        }
+    }
+    // The family must empty some local pools and exercise both fallback outcomes.
+    CHECK(emptied > 10);
+    CHECK(fallbacks > 50);
+    CHECK(bases > 5);
 }
 
 TEST_CASE("shuffling every inbox changes nothing (100 permutations per instance)") {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <span>
 
+#include <wonder/core/rng.hpp>
 #include <wonder/wonder.hpp>
 
 namespace wonder::test {
@@ -103,6 +104,36 @@ struct QuantisedModel {
         inner->score(view, context, out);
         for (std::size_t k = 0; k < out.size(); ++k) {
             out.score(k) = std::round(out.score(k) / step) * step;
+        }
+    }
+};
+
+//! Wraps a world model and excludes (scores -inf) every candidate whose (agent, index) hashes
+//! into the excluded share; with `by_context`, the context size enters the hash, so what is
+//! excluded changes from round to round.
+template <class Inner>
+struct ExcludingModel {
+    const Inner* inner;
+    std::uint64_t seed = 1;
+    double share = 0.4;
+    bool by_context = true;
+
+    [[nodiscard]] bool excludes(AgentId agent, std::size_t k, std::size_t context_size) const {
+        Rng rng(derive_seed(seed, agent.index(), k, by_context ? context_size : 0));
+        return rng.uniform() < share;
+    }
+
+    [[nodiscard]] std::size_t latent_dim() const { return inner->latent_dim(); }
+
+    template <Environment E>
+    void score(const AgentView<E>& view,
+               std::span<const Commit<trajectory_t<E>>> context,
+               CandidateScores& out) const {
+        inner->score(view, context, out);
+        for (std::size_t k = 0; k < out.size(); ++k) {
+            if (excludes(view.agent, k, context.size())) {
+                out.exclude(k);
+            }
         }
     }
 };

@@ -11,12 +11,19 @@
 //! `score` is const: a world model is a function of what the agent knows, so the protocol and
 //! the centralised reference can call it in any order and get the same proposals. The driver
 //! calls `out.reset(...)` before `score`; NaN scores are rejected with wonder::Error.
+//!
+//! A model may *exclude* a candidate by scoring it minus infinity (CandidateScores::exclude):
+//! the agent never proposes it and never falls back on it, and an agent whose every candidate
+//! is excluded keeps its base plan. This is how a constraint the agent can check on board (its
+//! links, say) stays out of the pools without the election having to know about it. Plus
+//! infinity is an ordinary (best) score.
 #ifndef WONDER_CONCEPTS_WORLD_MODEL_HPP
 #define WONDER_CONCEPTS_WORLD_MODEL_HPP
 
 #include <cmath>
 #include <concepts>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -47,6 +54,13 @@ public:
     [[nodiscard]] float& score(std::size_t k) noexcept { return scores_[k]; }
     [[nodiscard]] float score(std::size_t k) const noexcept { return scores_[k]; }
     [[nodiscard]] const std::vector<float>& scores() const noexcept { return scores_; }
+
+    //! Excludes candidate k (score minus infinity; see the file comment).
+    void exclude(std::size_t k) noexcept { scores_[k] = -std::numeric_limits<float>::infinity(); }
+    //! Whether candidate k is excluded.
+    [[nodiscard]] bool excluded(std::size_t k) const noexcept {
+        return scores_[k] == -std::numeric_limits<float>::infinity();
+    }
 
     //! The latent z of candidate k (latent_dim() floats).
     [[nodiscard]] std::span<float> latent(std::size_t k) noexcept {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include <wonder/core/proposal.hpp>
@@ -49,14 +50,23 @@ void keep_top_k(std::vector<T>& items, std::size_t k) {
     }
 }
 
-//! Indices of the best k scores among `scores` (candidate c has key (agent, c)), in rank order.
-//! Ties break by lower candidate index. Uses a partial sort: O(n log k).
+//! True when a world model excluded the candidate: a score of minus infinity (see
+//! concepts/world_model.hpp). Excluded candidates are never ranked, proposed or fallen back on.
+[[nodiscard]] inline bool excluded_score(float score) noexcept {
+    return score == -std::numeric_limits<float>::infinity();
+}
+
+//! Indices of the best k scores among `scores` (candidate c has key (agent, c)), in rank order,
+//! leaving out excluded candidates (score -inf), so fewer than k come back when fewer than k are
+//! left. Ties break by lower candidate index. Uses a partial sort: O(n log k).
 inline void top_k_indices(const std::vector<float>& scores,
                           std::size_t k,
                           std::vector<std::size_t>& out) {
-    out.resize(scores.size());
+    out.clear();
     for (std::size_t i = 0; i < scores.size(); ++i) {
-        out[i] = i;
+        if (!excluded_score(scores[i])) {
+            out.push_back(i);
+        }
     }
     const std::size_t keep = std::min(k, out.size());
     std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(keep), out.end(),

@@ -162,6 +162,7 @@ requires WorldModel<M, E>
             all_scores[agent.index()] = scores.scores();
             if (agent == ideal->agent) {
                 top_k_indices(scores.scores(), count, order);
+                round.local_rank = count;  // an excluded ideal ranks after every candidate
                 for (std::size_t pos = 0; pos < order.size(); ++pos) {
                     if (order[pos] == ideal->candidate.index()) {
                         round.local_rank = pos;

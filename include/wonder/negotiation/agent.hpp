@@ -299,6 +299,9 @@ public:
                     score_candidates();
                 }
                 top_k_indices(scores_.scores(), 1, order_);
+                if (order_.empty()) {  // the model excluded every candidate
+                    return {std::nullopt, PlanSource::base};
+                }
                 return {CandidateIndex{static_cast<CandidateIndex::rep_type>(order_.front())},
                         PlanSource::best_local};
             case Fallback::hover:

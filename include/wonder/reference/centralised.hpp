@@ -74,6 +74,9 @@ NegotiationResult<trajectory_t<E>> negotiate_centralised(const E& env,
                     scores);
         scores.check(local.agent);
         for (std::size_t k = 0; k < local.candidates.size(); ++k) {
+            if (excluded_score(scores.score(k))) {
+                continue;  // never proposed, never a fallback
+            }
             const auto latent = scores.latent(k);
             ranked.push_back({local.agent, CandidateIndex{static_cast<std::uint32_t>(k)},
                               scores.score(k), local.candidates[k],
@@ -213,8 +216,11 @@ NegotiationResult<trajectory_t<E>> negotiate_centralised(const E& env,
         any_active = true;
         all_active_ended = all_active_ended && ended[agents[i].subgraph.index()];
         if (params.fallback == Fallback::best_local && !agents[i].candidates.empty()) {
-            result.plan.assign(agent, rank_all(i).front().candidate);
-            result.source[i] = PlanSource::best_local;
+            const auto ranked = rank_all(i);
+            if (!ranked.empty()) {  // else every candidate was excluded: the base plan
+                result.plan.assign(agent, ranked.front().candidate);
+                result.source[i] = PlanSource::best_local;
+            }
         } else if (params.fallback == Fallback::hover) {
             if (!agents[i].hover) {
                 detail::fail(ErrorCode::invalid_argument,
