@@ -45,6 +45,31 @@ TEST_CASE("model files round-trip bit for bit, in memory and on disk") {
     std::filesystem::remove(path);
 }
 
+TEST_CASE("metadata round-trips, and version 1 files without it still read") {
+    const ModelMetadata meta{{"fingerprint", "grid 350 cell 2"}, {"seed", "0"}, {"empty", ""}};
+    const std::string bytes = encode_models(two_networks(), meta);
+    const ModelFile back = decode_model_file(bytes, "memory");
+    CHECK(back.metadata == meta);
+    CHECK(encode_models(back.networks, back.metadata) == bytes);
+    // A version 1 file is the version 2 layout without the metadata block, hashed anew.
+    std::string v1 = encode_models(two_networks());
+    v1.erase(v1.size() - 8);
+    v1.erase(12, 4);  // the metadata count (0) after magic and version
+    v1[8] = 1;
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (const char c : v1) {
+        h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
+    }
+    for (int b = 0; b < 8; ++b) {
+        v1.push_back(static_cast<char>((h >> (8 * b)) & 0xFFU));
+    }
+    const ModelFile old = decode_model_file(v1, "old.wnn");
+    CHECK(old.metadata.empty());
+    CHECK(encode_models(old.networks) == encode_models(two_networks()));
+    CHECK_THROWS_WITH_AS((void)encode_models(two_networks(), {{"", "x"}}),
+                         doctest::Contains("metadata entry"), Error);
+}
+
 TEST_CASE("every truncation and every flipped byte of a model file is refused") {
     const std::string bytes = encode_models(two_networks());
     for (std::size_t n = 0; n < bytes.size(); ++n) {
@@ -64,11 +89,11 @@ TEST_CASE("model file errors name the file and the problem") {
     const std::string bytes = encode_models(two_networks());
     CHECK_THROWS_WITH_AS((void)decode_models("PNG\x0d\x0a garbage garbage", "picture.png"),
                          doctest::Contains("picture.png: byte 0: not a wonder model file"), Error);
-    std::string v2 = bytes;
-    v2[8] = 2;
-    CHECK_THROWS_WITH_AS((void)decode_models(v2, "new.wnn"),
-                         doctest::Contains("model format version 2; this build reads version 1"),
-                         Error);
+    std::string v3 = bytes;
+    v3[8] = 3;
+    CHECK_THROWS_WITH_AS(
+        (void)decode_models(v3, "new.wnn"),
+        doctest::Contains("model format version 3; this build reads versions 1 and 2"), Error);
     std::string flipped = bytes;
     flipped[40] = static_cast<char>(flipped[40] ^ 1);
     CHECK_THROWS_WITH_AS((void)decode_models(flipped, "bad.wnn"),

@@ -3,7 +3,10 @@
 //!
 //! Layout (all integers little-endian, doubles as their IEEE-754 bits, little-endian):
 //!   "WONDERNN"                       8 bytes, magic
-//!   u32 version                      model_format_version
+//!   u32 version                      model_format_version (2; version 1 files still read)
+//!   u32 metadata count               version 2 only; then per entry (keys sorted, unique):
+//!     u32 key length, key bytes      at most 256 bytes
+//!     u32 value length, value bytes  at most 65536 bytes
 //!   u32 network count
 //!   per network:
 //!     u32 name length, name bytes    at most 256 bytes
@@ -11,7 +14,10 @@
 //!     u8 hidden, u8 output           Activation
 //!     per layer: weight (column-major), bias, as f64
 //!   u64 FNV-1a hash of every byte before it
-//! A reader of version v refuses other versions with a message that names both; any other
+//! Metadata is what the trainer records about a model (the simulator configuration it was
+//! trained on, the command, the seed): `wonder` warns when it loads a model under another
+//! configuration. A reader refuses versions it does not know with a message that names both;
+//! any other
 //! damage (truncation, a flipped byte, an impossible shape, a non-finite weight, bytes after the
 //! hash) is a parse_error naming the file, the byte offset and what was being read.
 #ifndef WONDER_NN_MODEL_IO_HPP
@@ -24,6 +30,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
@@ -37,8 +44,11 @@
 
 namespace wonder::nn {
 
-//! The format version this build writes and reads.
-inline constexpr std::uint32_t model_format_version = 1;
+//! The format version this build writes; it reads this one and version 1 (no metadata).
+inline constexpr std::uint32_t model_format_version = 2;
+
+//! Key-value strings stored with the networks (file comment).
+using ModelMetadata = std::map<std::string, std::string>;
 
 //! A network with the name it is stored under ("encoder", "actor", ...).
 struct NamedMlp {
@@ -50,6 +60,7 @@ namespace detail {
 
 inline constexpr std::string_view model_magic = "WONDERNN";
 inline constexpr std::size_t max_name_bytes = 256;
+inline constexpr std::size_t max_value_bytes = 65536;
 inline constexpr std::size_t max_networks = 1024;
 
 //! FNV-1a, 64 bits.
@@ -143,15 +154,30 @@ private:
 
 }  // namespace detail
 
-//! The bytes of a model file holding `networks`. Throws wonder::Error on a name that is empty,
-//! longer than 256 bytes or repeated.
-[[nodiscard]] inline std::string encode_models(std::span<const NamedMlp> networks) {
+//! The bytes of a model file holding `networks` and `metadata`. Throws wonder::Error on a name
+//! that is empty, longer than 256 bytes or repeated, or on an oversized metadata entry.
+[[nodiscard]] inline std::string encode_models(std::span<const NamedMlp> networks,
+                                               const ModelMetadata& metadata = {}) {
     if (networks.size() > detail::max_networks) {
         wonder::detail::fail(ErrorCode::invalid_argument, "a model file holds at most ",
                              detail::max_networks, " networks, got ", networks.size());
     }
     std::string out(detail::model_magic);
     detail::put_u32(out, model_format_version);
+    detail::put_u32(out, static_cast<std::uint32_t>(metadata.size()));
+    for (const auto& [key, value] : metadata) {
+        if (key.empty() || key.size() > detail::max_name_bytes ||
+            value.size() > detail::max_value_bytes) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "metadata entry \"", key,
+                                 "\" (key of ", key.size(), " bytes, value of ", value.size(),
+                                 "; need a key of 1 to ", detail::max_name_bytes,
+                                 " bytes and a value of at most ", detail::max_value_bytes, ")");
+        }
+        detail::put_u32(out, static_cast<std::uint32_t>(key.size()));
+        out += key;
+        detail::put_u32(out, static_cast<std::uint32_t>(value.size()));
+        out += value;
+    }
     detail::put_u32(out, static_cast<std::uint32_t>(networks.size()));
     for (std::size_t i = 0; i < networks.size(); ++i) {
         const NamedMlp& n = networks[i];
@@ -191,9 +217,15 @@ private:
     return out;
 }
 
-//! The networks of a model file's bytes; `origin` (a path) goes into error messages.
-[[nodiscard]] inline std::vector<NamedMlp> decode_models(std::string_view bytes,
-                                                         const std::string& origin) {
+//! What a model file holds.
+struct ModelFile {
+    std::vector<NamedMlp> networks;
+    ModelMetadata metadata;
+};
+
+//! The networks and metadata of a model file's bytes; `origin` (a path) goes into errors.
+[[nodiscard]] inline ModelFile decode_model_file(std::string_view bytes,
+                                                 const std::string& origin) {
     detail::ModelReader r(bytes, origin);
     if (bytes.size() < detail::model_magic.size() ||
         bytes.substr(0, detail::model_magic.size()) != detail::model_magic) {
@@ -201,8 +233,8 @@ private:
     }
     (void)r.take(detail::model_magic.size(), "magic");
     const std::uint32_t version = r.u32("format version");
-    if (version != model_format_version) {
-        r.fail_at(8, "model format version ", version, "; this build reads version ",
+    if (version != model_format_version && version != 1) {
+        r.fail_at(8, "model format version ", version, "; this build reads versions 1 and ",
                   model_format_version);
     }
     // The hash first: a flipped byte anywhere is reported as such, not as whatever it broke.
@@ -214,11 +246,34 @@ private:
     if (hash_reader.u64("hash") != detail::fnv1a(body)) {
         r.fail_at(bytes.size() - 8, "checksum mismatch: the file is damaged or truncated");
     }
+    ModelFile file;
+    if (version >= 2) {
+        const std::uint32_t entries = r.u32("metadata count");
+        if (entries > detail::max_networks) {
+            r.fail_at(r.offset() - 4, entries, " metadata entries (at most ", detail::max_networks,
+                      ")");
+        }
+        for (std::uint32_t e = 0; e < entries; ++e) {
+            const std::uint32_t key_length = r.u32("metadata key length");
+            if (key_length == 0 || key_length > detail::max_name_bytes) {
+                r.fail_at(r.offset() - 4, "metadata key of ", key_length, " bytes");
+            }
+            std::string key(r.take(key_length, "metadata key"));
+            const std::uint32_t value_length = r.u32("metadata value length");
+            if (value_length > detail::max_value_bytes) {
+                r.fail_at(r.offset() - 4, "metadata value of ", value_length, " bytes");
+            }
+            std::string value(r.take(value_length, "metadata value"));
+            if (!file.metadata.emplace(std::move(key), std::move(value)).second) {
+                r.fail_at(r.offset(), "a repeated metadata key");
+            }
+        }
+    }
     const std::uint32_t count = r.u32("network count");
     if (count > detail::max_networks) {
         r.fail_at(r.offset() - 4, count, " networks (at most ", detail::max_networks, ")");
     }
-    std::vector<NamedMlp> out;
+    std::vector<NamedMlp>& out = file.networks;
     out.reserve(count);
     for (std::uint32_t i = 0; i < count; ++i) {
         const std::uint32_t name_length = r.u32("name length");
@@ -277,7 +332,13 @@ private:
     if (r.offset() != bytes.size() - 8) {
         r.fail_at(r.offset(), bytes.size() - 8 - r.offset(), " unexpected bytes before the hash");
     }
-    return out;
+    return file;
+}
+
+//! The networks of a model file's bytes; `origin` (a path) goes into error messages.
+[[nodiscard]] inline std::vector<NamedMlp> decode_models(std::string_view bytes,
+                                                         const std::string& origin) {
+    return decode_model_file(bytes, origin).networks;
 }
 
 //! The network named `name` among those of a model file; throws wonder::Error (parse_error)
@@ -292,9 +353,11 @@ private:
     wonder::detail::fail(ErrorCode::parse_error, "model file has no network \"", name, "\"");
 }
 
-//! Writes `networks` to `path`; throws wonder::Error (io_error) when it cannot.
-inline void save_models(const std::filesystem::path& path, std::span<const NamedMlp> networks) {
-    const std::string bytes = encode_models(networks);
+//! Writes `networks` (and `metadata`) to `path`; throws wonder::Error (io_error) when it cannot.
+inline void save_models(const std::filesystem::path& path,
+                        std::span<const NamedMlp> networks,
+                        const ModelMetadata& metadata = {}) {
+    const std::string bytes = encode_models(networks, metadata);
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     if (!out) {
         wonder::detail::fail(ErrorCode::io_error, "cannot write model file ", path.string());
@@ -305,9 +368,9 @@ inline void save_models(const std::filesystem::path& path, std::span<const Named
     }
 }
 
-//! Reads the networks of the model file at `path`; throws wonder::Error (io_error when it
-//! cannot be read, parse_error when it is not a valid file of this version).
-[[nodiscard]] inline std::vector<NamedMlp> load_models(const std::filesystem::path& path) {
+//! Reads the model file at `path`; throws wonder::Error (io_error when it cannot be read,
+//! parse_error when it is not a valid file of a version this build reads).
+[[nodiscard]] inline ModelFile load_model_file(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         wonder::detail::fail(ErrorCode::io_error, "cannot open model file ", path.string());
@@ -316,7 +379,12 @@ inline void save_models(const std::filesystem::path& path, std::span<const Named
     if (in.bad()) {
         wonder::detail::fail(ErrorCode::io_error, "reading model file ", path.string(), " failed");
     }
-    return decode_models(bytes, path.string());
+    return decode_model_file(bytes, path.string());
+}
+
+//! The networks of the model file at `path` (load_model_file without the metadata).
+[[nodiscard]] inline std::vector<NamedMlp> load_models(const std::filesystem::path& path) {
+    return load_model_file(path).networks;
 }
 
 }  // namespace wonder::nn
