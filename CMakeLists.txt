@@ -73,10 +73,14 @@ if(WONDER_WITH_NN)
   wonder_component(nn LINKS Eigen3::Eigen FIND "Eigen3 3.4")
 endif()
 if(WONDER_WITH_SIMULATOR AND WONDER_WITH_NN)
-  # What runs on board a UAV: its deployment inputs and the learned models wired to them.
+  # What runs on board a UAV: the static map, its view of the swarm, its deployment inputs, the
+  # learned models, the link guard and the planner. Never the radio field or an evaluator.
   wonder_component(onboard DEPENDS swarm nn)
+  # Where the on-board planners meet the simulator: views built from the simulator's state,
+  # deployable methods in the episodes' method registry.
+  wonder_component(harness DEPENDS onboard)
   # Training the on-board models from oracle labels of the simulator (alg:wonder_training).
-  wonder_component(training DEPENDS onboard)
+  wonder_component(training DEPENDS harness)
 endif()
 
 # ---- Warnings for our own programs only, never for the exported targets ----------------------

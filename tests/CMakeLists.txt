@@ -48,7 +48,7 @@ endforeach()
 find_package(yaml-cpp CONFIG REQUIRED)
 wonder_test_suite(examples LIBS yaml-cpp ODR odr.cpp)
 # One suite per optional component, linking just that component (and so what it stands on).
-foreach(component draw physics swarm nn onboard training)
+foreach(component draw physics swarm nn onboard harness training)
   if(TARGET wonder::${component})
     set(odr odr.cpp)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${component}/odr_${component}.cpp")
@@ -63,6 +63,17 @@ endforeach()
 add_test(NAME doctest/zero_cases_fail COMMAND wonder_test_core --test-case=no-such-test-case)
 set_tests_properties(doctest/zero_cases_fail PROPERTIES WILL_FAIL TRUE
   FAIL_REGULAR_EXPRESSION "test cases: +0 ")
+
+# The deployment boundary, from the other side: a world model that reaches for the evaluator
+# through what an on-board method is handed must not compile. Building the target is the test.
+if(TARGET wonder::onboard)
+  add_library(wonder_boundary_violation OBJECT EXCLUDE_FROM_ALL harness/boundary_violation.cpp)
+  target_link_libraries(wonder_boundary_violation PRIVATE wonder::onboard)
+  add_test(NAME boundary/deployable_method_cannot_evaluate
+    COMMAND "${CMAKE_COMMAND}" --build "${PROJECT_BINARY_DIR}" --target wonder_boundary_violation)
+  set_tests_properties(boundary/deployable_method_cannot_evaluate PROPERTIES TIMEOUT 300
+    PASS_REGULAR_EXPRESSION "has no member named .evaluate.")
+endif()
 
 add_subdirectory(format)
 add_subdirectory(layering)

@@ -25,8 +25,14 @@ set(allowed_draw top draw)
 set(allowed_physics ${core_library} physics)
 set(allowed_swarm ${core_library} physics swarm)
 set(allowed_nn ${core_library} nn)
-set(allowed_onboard ${core_library} physics swarm nn onboard)
-set(allowed_training ${core_library} physics swarm nn onboard training)
+# onboard/ is the deployment boundary (SPEC §3): of the simulator it may include only the
+# static knowledge a UAV carries (scene, ray tracer, A2A link model, metric weights, mobility),
+# never the radio field (physics/a2g_field.hpp) or the evaluator (swarm/radio_environment.hpp).
+# Entries naming a .hpp allow that one file.
+set(allowed_onboard ${core_library} nn onboard physics/scene.hpp physics/embree_scene.hpp
+  physics/a2a_link.hpp physics/metrics.hpp swarm/mobility.hpp)
+set(allowed_harness ${core_library} physics swarm nn onboard harness)
+set(allowed_training ${core_library} physics swarm nn onboard harness training)
 
 file(GLOB_RECURSE headers RELATIVE "${INCLUDE_DIR}/wonder" "${INCLUDE_DIR}/wonder/*.hpp")
 if(NOT headers)
@@ -61,7 +67,7 @@ foreach(header IN LISTS headers)
     else()
       string(SUBSTRING "${target}" 0 ${target_slash} target_folder)
     endif()
-    if(NOT target_folder IN_LIST allowed_${folder})
+    if(NOT target_folder IN_LIST allowed_${folder} AND NOT target IN_LIST allowed_${folder})
       string(REPLACE ";" ", " rule "${allowed_${folder}}")
       # Plain message(): one unwrapped line per violation, so tools and tests can match it.
       message("${header}:${line_no}: includes <wonder/${target}>, but ${folder}/ may include only: ${rule}")

@@ -1,5 +1,6 @@
-// The deployment input against values computed here: the observation copied in front, the
-// trajectory's one-hot actions and displacement, and the context of committed neighbours.
+// The deployment input against values computed here: the observation block, the one-hot
+// trajectory and displacement, the committed neighbours, the visibility block by brute-force
+// line-of-sight tests against the samples, and the link block by the link model.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,70 +10,194 @@
 
 #include <wonder/core/rng.hpp>
 #include <wonder/onboard/deployment_input.hpp>
+#include <wonder/onboard/visibility.hpp>
+#include <wonder/swarm/radio_environment.hpp>
 
 #include "onboard/fixtures.hpp"
 
 using namespace wonder;
 using namespace wonder::onboard;
+using namespace wonder::swarm;
+using wonder::onboard::testing::map_of;
+using wonder::onboard::testing::onboard_at;
+using wonder::onboard::testing::random_feasible;
+using wonder::onboard::testing::small_params;
+using wonder::onboard::testing::small_scene;
 
-TEST_CASE("deployment input: observation, one-hot trajectory, displacement, committed neighbours") {
-    swarm::RadioEnvironment env(testing::small_scene(), testing::small_params());
-    Rng rng(derive_seed(67, 1));
-    env.set_positions(testing::random_feasible(env.lattice(), 5, rng));
-    const AgentId me{0};
-    const swarm::Observation o = swarm::local_observation(env, me);
-    const auto& candidates = env.candidates(me);
-    const swarm::Trajectory& t = candidates.back();
-    std::vector<float> x(deployment_input_size);
-    deployment_input(env, me, o, t, {}, x);
-    CHECK(std::equal(o.begin(), o.end(), x.begin()));
-    for (std::size_t s = 0; s < 5; ++s) {
-        for (std::size_t a = 0; a < swarm::action_count; ++a) {
-            CHECK(x[160 + s * 5 + a] ==
-                  (s < t.length && static_cast<std::size_t>(t.actions[s]) == a ? 1.0F : 0.0F));
+TEST_CASE("visibility entries equal brute-force line of sight, ring by ring") {
+    RadioEnvironment env(small_scene(5), small_params());
+    const auto map = map_of(env);
+    const VisibilityLayer& vis = map->visibility();
+    const std::uint64_t seed = derive_seed(71, 1);
+    CAPTURE(seed);
+    Rng rng(seed);
+    const auto points = random_feasible(env.lattice(), 6, rng);
+    REQUIRE(vis.samples().size() > 100);
+    for (const LatticePoint& p : points) {
+        const physics::Vec3 uav = env.lattice().position(p);
+        const VisibilityLayer::Entry& e = vis.at(p);
+        std::array<std::size_t, visibility_rings> in_ring{};
+        std::array<std::size_t, visibility_rings> seen{};
+        std::size_t visible = 0;
+        for (std::size_t s = 0; s < vis.samples().size(); ++s) {
+            const physics::Vec3 q = vis.samples()[s];
+            const double d = std::hypot(q.x - uav.x, q.y - uav.y);
+            std::size_t r = 0;
+            while (r < 4 && d >= vis.params().ring_edges[r]) {
+                ++r;
+            }
+            ++in_ring[r];
+            const bool clear = !env.tracer().occluded({uav, q});
+            const bool bit = ((e.visible[r][s / 64] >> (s % 64)) & 1U) != 0;
+            CHECK(bit == clear);
+            visible += clear ? 1 : 0;
+            seen[r] += clear ? 1 : 0;
         }
+        for (std::size_t r = 0; r < visibility_rings; ++r) {
+            CHECK(e.in_ring[r] == in_ring[r]);
+            CHECK(count_bits(e.visible[r]) == seen[r]);
+        }
+        CHECK(count_bits(e.all) == visible);
+        CHECK(visible > 0);
+        CHECK(visible < vis.samples().size());  // a city hides something
     }
-    const auto d = t.displacement();
-    CHECK(x[185] == doctest::Approx(10.0 * d[0] / 350.0));
-    CHECK(x[186] == doctest::Approx(10.0 * d[1] / 350.0));
-    for (std::size_t k = 187; k < deployment_input_size; ++k) {
-        CHECK(x[k] == 0.0F);  // empty context
-    }
+    CHECK(vis.computed() == points.size());
+    CHECK_THROWS_AS((void)vis.at({-1, 0}), Error);
+}
 
-    // Commits: every other UAV commits its last candidate.
-    std::vector<Commit<swarm::Trajectory>> context;
-    for (std::uint32_t j = 1; j < 5; ++j) {
-        const auto& cj = env.candidates(AgentId{j});
-        context.push_back({AgentId{j}, CandidateIndex{static_cast<std::uint32_t>(cj.size() - 1)},
-                           cj.back(), 1, 0.0F});
-    }
-    deployment_input(env, me, o, t, context, x);
-    const auto& neighbours = env.neighbours(me);
-    const std::vector<physics::Vec3> uavs = env.uav_positions(env.positions());
-    std::vector<double> distances;
-    std::size_t strangers = 0;
-    for (const auto& c : context) {
-        if (std::find(neighbours.begin(), neighbours.end(), c.agent) == neighbours.end()) {
-            ++strangers;
-            continue;
+TEST_CASE("deployment input blocks equal the view, the context, line of sight and links") {
+    RadioEnvironment env(small_scene(3), small_params());
+    const auto map = map_of(env);
+    const std::uint64_t seed = derive_seed(71, 2);
+    CAPTURE(seed);
+    Rng rng(seed);
+    std::size_t committed_seen = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+        env.set_positions(random_feasible(env.lattice(), 5, rng));
+        const OnboardEnvironment on = onboard_at(env, *map);
+        const AgentId me{0};
+        const UavView& view = on.view(me);
+        // Commit a random candidate of every neighbour, and of one non-neighbour if any.
+        std::vector<Commit<Trajectory>> context;
+        for (std::size_t j = 1; j < 5; ++j) {
+            const auto& cj = on.candidates(agent_at(j));
+            const std::size_t k = rng.below(cj.size());
+            context.push_back(
+                {agent_at(j), CandidateIndex{static_cast<std::uint32_t>(k)}, cj[k], 1, 0.0F});
         }
-        const auto cd = c.trajectory.displacement();
-        distances.push_back(
-            std::hypot(uavs[c.agent.index()].x + 10.0 * cd[0] - (uavs[0].x + 10.0 * d[0]),
-                       uavs[c.agent.index()].y + 10.0 * cd[1] - (uavs[0].y + 10.0 * d[1])));
-    }
-    std::sort(distances.begin(), distances.end());
-    CHECK(x[187] == doctest::Approx(std::log1p(4.0)));
-    CHECK(x[188] == doctest::Approx(static_cast<double>(strangers) / 8.0));
-    for (std::size_t n = 0; n < 4; ++n) {
-        CAPTURE(n);
-        if (n < distances.size()) {
-            CHECK(x[189 + 4 * n + 2] == doctest::Approx(distances[n] / 350.0));
-            CHECK(x[189 + 4 * n + 3] == 1.0F);
-        } else {
-            CHECK(x[189 + 4 * n + 3] == 0.0F);
+        const DeploymentInput input(view, context);
+        const auto& candidates = on.candidates(me);
+        const auto& endpoints = on.endpoints(me);
+        std::vector<float> x(deployment_input_size);
+        const ObservationParams op;
+        for (std::size_t k = 0; k < candidates.size(); k += 7) {
+            CAPTURE(trial);
+            CAPTURE(k);
+            input.write(candidates[k], endpoints[k], x);
+            // o_i
+            const LocalObservation o = local_observation(view);
+            CHECK(std::equal(o.begin(), o.end(), x.begin()));
+            // Trajectory.
+            std::size_t at = observation_size;
+            for (std::size_t t = 0; t < 5; ++t) {
+                for (std::size_t a = 0; a < action_count; ++a) {
+                    const bool hot = t < candidates[k].length &&
+                                     static_cast<std::size_t>(candidates[k].actions[t]) == a;
+                    CHECK(x[at + t * action_count + a] == (hot ? 1.0F : 0.0F));
+                }
+            }
+            const auto d = candidates[k].displacement();
+            CHECK(x[at + 25] == doctest::Approx(10.0 * d[0] / op.range_scale));
+            CHECK(x[at + 26] == doctest::Approx(10.0 * d[1] / op.range_scale));
+            at += trajectory_input_size;
+            // Context: committed neighbours' endpoints, nearest first.
+            const physics::Vec3 e = env.lattice().position(endpoints[k]);
+            std::vector<std::pair<double, std::array<double, 2>>> near;
+            std::size_t strangers = 0;
+            for (const auto& c : context) {
+                const NeighbourState* n = view.neighbour(c.agent);
+                if (n == nullptr) {
+                    ++strangers;
+                    continue;
+                }
+                const auto cd = c.trajectory.displacement();
+                const physics::Vec3 q =
+                    env.lattice().position({n->point.ix + cd[0], n->point.iy + cd[1]});
+                near.push_back({std::hypot(q.x - e.x, q.y - e.y), {q.x - e.x, q.y - e.y}});
+            }
+            std::sort(near.begin(), near.end());
+            committed_seen += near.size();
+            CHECK(x[at] == doctest::Approx(std::log1p(4.0)));
+            CHECK(x[at + 1] == doctest::Approx(static_cast<double>(strangers) / 8.0));
+            for (std::size_t n = 0; n < 4; ++n) {
+                const bool present = n < near.size();
+                CHECK(x[at + 5 + 4 * n] == (present ? 1.0F : 0.0F));
+                if (present) {
+                    CHECK(x[at + 2 + 4 * n] == doctest::Approx(near[n].second[0] / op.range_scale));
+                    CHECK(x[at + 4 + 4 * n] == doctest::Approx(near[n].first / op.range_scale));
+                }
+            }
+            at += context_input_size;
+            // Visibility: union of the known UAVs' sight, brute force over the samples.
+            const VisibilityLayer& vis = map->visibility();
+            std::vector<physics::Vec3> known;
+            for (const NeighbourState& n : view.neighbours) {
+                LatticePoint p = n.point;
+                for (const auto& c : context) {
+                    if (c.agent == n.id) {
+                        const auto cd = c.trajectory.displacement();
+                        p = {n.point.ix + cd[0], n.point.iy + cd[1]};
+                    }
+                }
+                known.push_back(env.lattice().position(p));
+            }
+            const physics::Vec3 here = env.lattice().position(view.point);
+            std::array<double, visibility_rings> ring_n{};
+            std::array<double, visibility_rings> ring_seen{};
+            std::array<double, visibility_rings> ring_fresh{};
+            double gained = 0.0;
+            double lost = 0.0;
+            for (const physics::Vec3& q : vis.samples()) {
+                const auto sees = [&](const physics::Vec3& uav) {
+                    return !env.tracer().occluded({uav, q});
+                };
+                const bool by_known =
+                    std::any_of(known.begin(), known.end(), [&](const auto& u) { return sees(u); });
+                const double dist = std::hypot(q.x - e.x, q.y - e.y);
+                const std::size_t r = vis.ring_of(dist);
+                ring_n[r] += 1.0;
+                const bool at_e = sees(e);
+                const bool at_here = sees(here);
+                ring_seen[r] += at_e ? 1.0 : 0.0;
+                ring_fresh[r] += at_e && !by_known ? 1.0 : 0.0;
+                gained += at_e && !by_known && !at_here ? 1.0 : 0.0;
+                lost += at_here && !by_known && !at_e ? 1.0 : 0.0;
+            }
+            for (std::size_t r = 0; r < visibility_rings; ++r) {
+                const double n = std::max(1.0, ring_n[r]);
+                CHECK(x[at + r] == doctest::Approx(ring_seen[r] / n));
+                CHECK(x[at + 5 + r] == doctest::Approx(ring_fresh[r] / n));
+                CHECK(x[at + 10 + r] == doctest::Approx((ring_seen[r] - ring_fresh[r]) / n));
+            }
+            const double samples = static_cast<double>(vis.samples().size());
+            CHECK(x[at + 15] == doctest::Approx(gained / samples));
+            CHECK(x[at + 16] == doctest::Approx(lost / samples));
+            at += visibility_input_size;
+            // Links at the endpoint, against the simulator's link model.
+            std::size_t linked = 0;
+            bool parent_ok = true;
+            for (std::size_t n = 0; n < view.neighbours.size(); ++n) {
+                const bool up = env.links().budget(e, known[n]).up;
+                linked += up ? 1 : 0;
+                parent_ok = parent_ok && !(view.neighbours[n].id == view.parent && !up);
+            }
+            CHECK(x[at] == doctest::Approx(view.neighbours.empty()
+                                               ? 1.0
+                                               : static_cast<double>(linked) /
+                                                     static_cast<double>(view.neighbours.size())));
+            CHECK(x[at + 1] == (parent_ok ? 1.0F : 0.0F));
+            CHECK(x[at + 2] == (map->is_root(endpoints[k]) ? 1.0F : 0.0F));
         }
     }
-    std::vector<float> wrong(10);
-    CHECK_THROWS_AS(deployment_input(env, me, o, t, {}, wrong), Error);
+    CHECK(committed_seen > 0);  // some trials had committed neighbours
 }

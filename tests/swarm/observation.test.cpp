@@ -1,5 +1,6 @@
-// The local observation against values computed here from the scene and the positions, and
-// its locality: what a UAV outside the one-hop neighbourhood does is not observed.
+// The local observation (of a UAV's on-board view) against values computed here from the scene
+// and the simulator's positions, and its locality: what a UAV outside the one-hop neighbourhood
+// does is not observed.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,15 +10,18 @@
 #include <doctest/doctest.h>
 
 #include <wonder/core/rng.hpp>
-#include <wonder/swarm/observation.hpp>
+#include <wonder/onboard/observation.hpp>
 #include <wonder/swarm/radio_environment.hpp>
 
+#include "onboard/fixtures.hpp"
 #include "physics/fixtures.hpp"
-#include "swarm/fixtures.hpp"
 
 using namespace wonder;
 using namespace wonder::physics;
 using namespace wonder::swarm;
+using namespace wonder::onboard;
+using wonder::onboard::testing::map_of;
+using wonder::onboard::testing::observe;
 using wonder::physics::testing::box;
 using wonder::physics::testing::small_city;
 using wonder::physics::testing::square_scene;
@@ -42,13 +46,14 @@ TEST_CASE("observation features equal the scene geometry and positions computed 
     Rng rng(derive_seed(61, 1));
     env.set_positions(random_feasible(lattice, 4, rng));
     const std::vector<Vec3> uavs = env.uav_positions(env.positions());
+    const auto map = map_of(env);
     const ObservationParams params;
     const auto inside = [](double x, double y) {
         return x >= 180.0 && x < 240.0 && y >= 180.0 && y < 240.0;
     };
     for (std::size_t i = 0; i < 4; ++i) {
         CAPTURE(i);
-        const Observation o = local_observation(env, AgentId{static_cast<std::uint32_t>(i)});
+        const LocalObservation o = observe(env, *map, i);
         const Vec3 me = uavs[i];
         for (std::size_t r = 0; r < 4; ++r) {
             for (std::size_t b = 0; b < 8; ++b) {
@@ -111,7 +116,8 @@ TEST_CASE("observation features equal the scene geometry and positions computed 
             CHECK(std::isfinite(v));
         }
     }
-    CHECK_THROWS_AS((void)local_observation(env, AgentId{4}), Error);
+    CHECK_THROWS_AS((void)observe(env, *map, 4), Error);
+    CHECK_THROWS_AS((void)local_observation(UavView{}), Error);
 }
 
 TEST_CASE("a UAV outside the one-hop neighbourhood is not observed") {
@@ -119,6 +125,7 @@ TEST_CASE("a UAV outside the one-hop neighbourhood is not observed") {
     // where it is rarely linked to them. Cases where it touches UAV 0 or a neighbour of UAV 0
     // (before or after its move) are skipped.
     RadioEnvironment env(small_city(3, 700.0, 5.0), small_params());
+    const auto map = map_of(env);
     const Lattice& lattice = env.lattice();
     const std::uint64_t seed = derive_seed(61, 2);
     CAPTURE(seed);
@@ -160,7 +167,7 @@ TEST_CASE("a UAV outside the one-hop neighbourhood is not observed") {
         if (!apart()) {
             continue;
         }
-        const Observation before = local_observation(env, AgentId{0});
+        const LocalObservation before = observe(env, *map, 0);
         const auto n0 = env.network().graph.neighbours(0);
         const std::vector<std::uint32_t> before_neighbours(n0.begin(), n0.end());
         points[5] = in_quarter(true);
@@ -169,7 +176,7 @@ TEST_CASE("a UAV outside the one-hop neighbourhood is not observed") {
         if (!apart() || std::vector<std::uint32_t>(n1.begin(), n1.end()) != before_neighbours) {
             continue;
         }
-        CHECK(local_observation(env, AgentId{0}) == before);
+        CHECK(observe(env, *map, 0) == before);
         ++checked;
     }
     CHECK(checked >= 5);

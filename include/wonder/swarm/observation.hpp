@@ -2,9 +2,9 @@
 //! @brief The local observation o_i of a UAV (SPEC §3, `subsec:radio_aware_world_model`): what
 //! UAV i can know on board, as 5 groups of 32 features, for the learned world model's input.
 //!
-//! It reads the building geometry (the map every UAV carries), UAV i's own position, the
-//! gateway, and its one-hop neighbours' positions and neighbour counts (what they can tell it
-//! over one link). It reads no radio field and nothing of UAVs outside the one-hop
+//! It is a function of the UAV's UavView alone: the building geometry of its static map, its
+//! own position, the gateway, and its one-hop neighbours' positions and neighbour counts (what
+//! they tell it over one link). It reads no radio field and nothing of UAVs outside the one-hop
 //! neighbourhood (tested: moving a non-neighbour changes nothing).
 //!
 //! Groups (scales in ObservationParams; unused slots are 0):
@@ -20,8 +20,8 @@
 //! 5. geometry around neighbours: for the nearest max_neighbours, the roof heights /
 //!    height_scale 20 m north, east, south and west of them.
 //! Neighbours are ordered by distance, then index (a fixed order).
-#ifndef WONDER_SWARM_OBSERVATION_HPP
-#define WONDER_SWARM_OBSERVATION_HPP
+#ifndef WONDER_ONBOARD_OBSERVATION_HPP
+#define WONDER_ONBOARD_OBSERVATION_HPP
 
 #include <algorithm>
 #include <array>
@@ -33,12 +33,10 @@
 
 #include <wonder/core/ids.hpp>
 #include <wonder/error.hpp>
-#include <wonder/swarm/radio_environment.hpp>
+#include <wonder/onboard/uav_view.hpp>
+#include <wonder/physics/scene.hpp>
 
-namespace wonder::swarm {
-
-// The swarm layer stands on the physics layer and names its types unqualified.
-using namespace wonder::physics;
+namespace wonder::onboard {
 
 inline constexpr std::size_t observation_group_size = 32;
 inline constexpr std::size_t observation_groups = 5;
@@ -53,36 +51,35 @@ struct ObservationParams {
 };
 
 //! One observation vector (observation_size floats, groups in order).
-using Observation = std::array<float, observation_size>;
+using LocalObservation = std::array<float, observation_size>;
 
-//! The local observation of UAV i in the environment's current state.
-[[nodiscard]] inline Observation local_observation(const RadioEnvironment& env,
-                                                   AgentId agent,
-                                                   const ObservationParams& params = {}) {
-    if (agent.index() >= env.agent_count()) {
-        wonder::detail::fail(ErrorCode::invalid_argument, "observation of agent ", agent, " of ",
-                             env.agent_count());
+//! The local observation of the UAV whose view this is.
+[[nodiscard]] inline LocalObservation local_observation(const UavView& view,
+                                                        const ObservationParams& params = {}) {
+    if (view.map == nullptr) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "observation of a view without a map");
     }
     if (!(params.height_scale > 0.0) || !(params.range_scale > 0.0)) {
         wonder::detail::fail(ErrorCode::invalid_argument, "observation scales ",
                              params.height_scale, ", ", params.range_scale, " (need > 0)");
     }
+    using physics::Vec3;
     constexpr std::size_t max_neighbours = 8;
-    const Scene& scene = env.scene();
-    const std::size_t i = agent.index();
-    const std::vector<Vec3> uavs = env.uav_positions(env.positions());
-    const Vec3 me = uavs[i];
+    const StaticMap& map = *view.map;
+    const physics::Scene& scene = map.scene();
+    const swarm::Lattice& lattice = map.lattice();
+    const Vec3 me = lattice.position(view.point);
     const auto height = [&](double x, double y) {
         return static_cast<float>(scene.height_at(x, y) / params.height_scale);
     };
     const auto range = [&](double d) {
         return static_cast<float>(d / params.range_scale);
     };
-    const double root_radius = env.params().a2a.backhaul_radius;
+    const double root_radius = map.params().a2a.backhaul_radius;
     const auto is_root = [&](const Vec3& p) {
         return std::hypot(p.x - scene.gateway[0], p.y - scene.gateway[1]) <= root_radius;
     };
-    Observation o{};
+    LocalObservation o{};
     const auto group = [&](std::size_t g) {
         return o.begin() + static_cast<std::ptrdiff_t>(g * observation_group_size);
     };
@@ -104,7 +101,7 @@ using Observation = std::array<float, observation_size>;
     }
 
     // 2. own position.
-    const ServiceGrid& grid = scene.grid;
+    const physics::ServiceGrid& grid = scene.grid;
     const auto centre = grid.centre();
     const double half_w = 0.5 * grid.width();
     const double half_d = 0.5 * grid.depth();
@@ -127,43 +124,45 @@ using Observation = std::array<float, observation_size>;
     own[19] = mean_roof;
 
     // Neighbours, nearest first.
-    const std::vector<AgentId>& neighbours = env.neighbours(agent);
     std::vector<std::pair<double, std::size_t>> near;
-    near.reserve(neighbours.size());
-    for (const AgentId j : neighbours) {
-        const Vec3& p = uavs[j.index()];
-        near.emplace_back(std::hypot(p.x - me.x, p.y - me.y), j.index());
+    near.reserve(view.neighbours.size());
+    for (std::size_t n = 0; n < view.neighbours.size(); ++n) {
+        const Vec3 p = lattice.position(view.neighbours[n].point);
+        near.emplace_back(std::hypot(p.x - me.x, p.y - me.y), n);
     }
     std::sort(near.begin(), near.end());
     const std::size_t shown = std::min(max_neighbours, near.size());
-    const Graph& graph = env.network().graph;
+    const auto neighbour_at = [&](std::size_t n) {
+        return lattice.position(view.neighbours[n].point);
+    };
 
     // 3. one-hop topology.
     auto topo = group(2);
-    topo[0] = static_cast<float>(static_cast<double>(neighbours.size()) / max_neighbours);
+    topo[0] = static_cast<float>(static_cast<double>(view.neighbours.size()) / max_neighbours);
     std::size_t root_neighbours = 0;
-    for (const auto& [d, j] : near) {
-        root_neighbours += is_root(uavs[j]) ? 1U : 0U;
+    for (const auto& [d, n] : near) {
+        root_neighbours += is_root(neighbour_at(n)) ? 1U : 0U;
     }
-    topo[1] = neighbours.empty() ? 0.0F
-                                 : static_cast<float>(static_cast<double>(root_neighbours) /
-                                                      static_cast<double>(neighbours.size()));
-    for (std::size_t n = 0; n < shown; ++n) {
-        const std::size_t j = near[n].second;
-        topo[static_cast<std::ptrdiff_t>(2 + n)] =
-            static_cast<float>(static_cast<double>(graph.neighbours(j).size()) / max_neighbours);
-        topo[static_cast<std::ptrdiff_t>(10 + n)] = is_root(uavs[j]) ? 1.0F : 0.0F;
+    topo[1] = view.neighbours.empty()
+                  ? 0.0F
+                  : static_cast<float>(static_cast<double>(root_neighbours) /
+                                       static_cast<double>(view.neighbours.size()));
+    for (std::size_t k = 0; k < shown; ++k) {
+        const std::size_t n = near[k].second;
+        topo[static_cast<std::ptrdiff_t>(2 + k)] =
+            static_cast<float>(static_cast<double>(view.neighbours[n].degree) / max_neighbours);
+        topo[static_cast<std::ptrdiff_t>(10 + k)] = is_root(neighbour_at(n)) ? 1.0F : 0.0F;
     }
 
     // 4. neighbours' relative positions; 5. geometry around them.
     auto rel = group(3);
     auto around = group(4);
-    for (std::size_t n = 0; n < shown; ++n) {
-        const Vec3& p = uavs[near[n].second];
-        const auto at = static_cast<std::ptrdiff_t>(4 * n);
+    for (std::size_t k = 0; k < shown; ++k) {
+        const Vec3 p = neighbour_at(near[k].second);
+        const auto at = static_cast<std::ptrdiff_t>(4 * k);
         rel[at] = range(p.x - me.x);
         rel[at + 1] = range(p.y - me.y);
-        rel[at + 2] = range(near[n].first);
+        rel[at + 2] = range(near[k].first);
         rel[at + 3] = 1.0F;
         const double q = params.neighbour_probe;
         around[at] = height(p.x, p.y + q);
@@ -174,6 +173,6 @@ using Observation = std::array<float, observation_size>;
     return o;
 }
 
-}  // namespace wonder::swarm
+}  // namespace wonder::onboard
 
-#endif  // WONDER_SWARM_OBSERVATION_HPP
+#endif  // WONDER_ONBOARD_OBSERVATION_HPP

@@ -1,0 +1,227 @@
+//! @file visibility.hpp
+//! @brief The geometric visibility layer of the static map: for a flight-lattice point, which
+//! ground samples of the service region a UAV there sees in line of sight, by distance ring.
+//!
+//! Part of the geometry encoding of the world model's input (`subsec:radio_aware_world_model`,
+//! group (i) of o_i, "the shared digital-twin geometry"): it is computed from the building map
+//! alone, with the same ray tests as the A2A LoS indicator, and holds no radio quantity: no
+//! path loss, no material, no reflection. Which cells are in a UAV's line of sight is the
+//! strongest single predictor of what moving there does to coverage, and a UAV that carries the
+//! map can work it out on board; what the radio field makes of it is left to the learned model.
+//!
+//! Samples: the service grid in blocks of `stride` x `stride` cells (10 m at the 2 m default);
+//! a block with at least one service cell gives one sample, the service cell nearest the block's
+//! centre, at receiver height. A lattice point's entry holds, for each of the rings of
+//! VisibilityParams::ring_edges around the point (horizontal distance; the last ring is open),
+//! a bitset over all samples: bit s set when sample s lies in the ring and is visible, plus the
+//! number of samples in the ring whatever their visibility (for normalisation). Entries are
+//! computed on first use and kept (about 4 kB per point at the default window); not
+//! thread-safe.
+#ifndef WONDER_ONBOARD_VISIBILITY_HPP
+#define WONDER_ONBOARD_VISIBILITY_HPP
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <wonder/error.hpp>
+#include <wonder/physics/embree_scene.hpp>
+#include <wonder/physics/scene.hpp>
+#include <wonder/swarm/mobility.hpp>
+
+namespace wonder::onboard {
+
+//! Sampling and rings of the visibility layer.
+struct VisibilityParams {
+    std::size_t stride = 5;  //!< service cells per sample block side
+    //! Inner edges of the rings after the first, metres: rings are [0, 50), [50, 100),
+    //! [100, 200), [200, 400) and [400, inf).
+    std::array<double, 4> ring_edges{50.0, 100.0, 200.0, 400.0};
+
+    void validate() const {
+        if (stride == 0) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "visibility stride must be >= 1");
+        }
+        double last = 0.0;
+        for (const double e : ring_edges) {
+            if (!(e > last) || !std::isfinite(e)) {
+                wonder::detail::fail(ErrorCode::invalid_argument,
+                                     "visibility ring edges must increase (got ", e, " after ",
+                                     last, ")");
+            }
+            last = e;
+        }
+    }
+};
+
+//! Rings of the layer.
+inline constexpr std::size_t visibility_rings = 5;
+
+//! A bitset over the layer's samples.
+using SampleBits = std::vector<std::uint64_t>;
+
+//! Number of set bits.
+[[nodiscard]] inline std::size_t count_bits(std::span<const std::uint64_t> bits) noexcept {
+    std::size_t n = 0;
+    for (const std::uint64_t w : bits) {
+        n += static_cast<std::size_t>(std::popcount(w));
+    }
+    return n;
+}
+
+//! The layer over one scene and flight lattice (file comment).
+class VisibilityLayer {
+public:
+    //! One lattice point's rings.
+    struct Entry {
+        std::array<SampleBits, visibility_rings> visible;     //!< per ring: visible samples
+        std::array<std::uint32_t, visibility_rings> in_ring;  //!< per ring: all samples
+        SampleBits all;                                       //!< union of the rings
+    };
+
+    VisibilityLayer(const physics::Scene& scene,
+                    const physics::EmbreeScene& tracer,
+                    const swarm::Lattice& lattice,
+                    VisibilityParams params = {})
+        : tracer_(&tracer), lattice_(&lattice), params_(params) {
+        params_.validate();
+        const physics::ServiceGrid& g = scene.grid;
+        const double z = scene.ground_z + g.receiver_height;
+        for (std::size_t by = 0; by * params_.stride < g.ny; ++by) {
+            for (std::size_t bx = 0; bx * params_.stride < g.nx; ++bx) {
+                const double cx = static_cast<double>(bx * params_.stride) +
+                                  0.5 * static_cast<double>(params_.stride);
+                const double cy = static_cast<double>(by * params_.stride) +
+                                  0.5 * static_cast<double>(params_.stride);
+                double best = 1e300;
+                std::optional<std::array<std::size_t, 2>> pick;
+                for (std::size_t iy = by * params_.stride;
+                     iy < std::min(g.ny, (by + 1) * params_.stride); ++iy) {
+                    for (std::size_t ix = bx * params_.stride;
+                         ix < std::min(g.nx, (bx + 1) * params_.stride); ++ix) {
+                        if (g.service[g.index(ix, iy)] == 0) {
+                            continue;
+                        }
+                        const double d = std::hypot(static_cast<double>(ix) + 0.5 - cx,
+                                                    static_cast<double>(iy) + 0.5 - cy);
+                        if (d < best) {
+                            best = d;
+                            pick = std::array<std::size_t, 2>{ix, iy};
+                        }
+                    }
+                }
+                if (pick) {
+                    const auto c = g.cell_centre((*pick)[0], (*pick)[1]);
+                    samples_.push_back({c[0], c[1], z});
+                }
+            }
+        }
+        words_ = (samples_.size() + 63) / 64;
+        entries_.resize(static_cast<std::size_t>(lattice.nx()) *
+                        static_cast<std::size_t>(lattice.ny()));
+    }
+
+    [[nodiscard]] const VisibilityParams& params() const noexcept { return params_; }
+    //! Ground samples (receiver positions).
+    [[nodiscard]] std::span<const physics::Vec3> samples() const noexcept { return samples_; }
+    //! 64-bit words of a SampleBits.
+    [[nodiscard]] std::size_t words() const noexcept { return words_; }
+
+    //! Ring of a horizontal distance.
+    [[nodiscard]] std::size_t ring_of(double distance) const noexcept {
+        std::size_t r = 0;
+        while (r < params_.ring_edges.size() && distance >= params_.ring_edges[r]) {
+            ++r;
+        }
+        return r;
+    }
+
+    //! The entry of a lattice point (computed on first use). Throws wonder::Error for a point
+    //! off the lattice.
+    [[nodiscard]] const Entry& at(swarm::LatticePoint p) const {
+        if (!lattice_->in_bounds(p)) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "visibility of lattice point (", p.ix,
+                                 ", ", p.iy, ") off the lattice");
+        }
+        const std::size_t slot =
+            static_cast<std::size_t>(p.iy) * static_cast<std::size_t>(lattice_->nx()) +
+            static_cast<std::size_t>(p.ix);
+        if (!entries_[slot]) {
+            entries_[slot] = std::make_unique<Entry>(compute(lattice_->position(p)));
+        }
+        return *entries_[slot];
+    }
+
+    //! Entries computed so far.
+    [[nodiscard]] std::size_t computed() const noexcept {
+        std::size_t n = 0;
+        for (const auto& e : entries_) {
+            n += e ? 1 : 0;
+        }
+        return n;
+    }
+
+private:
+    [[nodiscard]] Entry compute(physics::Vec3 uav) const {
+        Entry e;
+        for (auto& bits : e.visible) {
+            bits.assign(words_, 0);
+        }
+        e.in_ring.fill(0);
+        e.all.assign(words_, 0);
+        std::array<physics::Segment, 16> segments{};
+        std::array<std::uint8_t, 16> active{};
+        std::array<std::uint8_t, 16> blocked{};
+        std::array<std::size_t, 16> index{};
+        std::size_t lanes = 0;
+        const auto flush = [&] {
+            for (std::size_t k = lanes; k < 16; ++k) {
+                active[k] = 0;
+            }
+            tracer_->occluded16(segments, active, blocked);
+            for (std::size_t k = 0; k < lanes; ++k) {
+                if (blocked[k] == 0) {
+                    const std::size_t s = index[k];
+                    const double d = std::hypot(samples_[s].x - uav.x, samples_[s].y - uav.y);
+                    const std::uint64_t bit = std::uint64_t{1} << (s % 64);
+                    e.visible[ring_of(d)][s / 64] |= bit;
+                    e.all[s / 64] |= bit;
+                }
+            }
+            lanes = 0;
+        };
+        for (std::size_t s = 0; s < samples_.size(); ++s) {
+            const double d = std::hypot(samples_[s].x - uav.x, samples_[s].y - uav.y);
+            ++e.in_ring[ring_of(d)];
+            segments[lanes] = {uav, samples_[s]};
+            active[lanes] = 1;
+            blocked[lanes] = 0;
+            index[lanes] = s;
+            if (++lanes == 16) {
+                flush();
+            }
+        }
+        if (lanes > 0) {
+            flush();
+        }
+        return e;
+    }
+
+    const physics::EmbreeScene* tracer_;
+    const swarm::Lattice* lattice_;
+    VisibilityParams params_;
+    std::vector<physics::Vec3> samples_;
+    std::size_t words_ = 0;
+    mutable std::vector<std::unique_ptr<Entry>> entries_;
+};
+
+}  // namespace wonder::onboard
+
+#endif  // WONDER_ONBOARD_VISIBILITY_HPP
