@@ -1,0 +1,175 @@
+//! @file learned_methods.hpp
+//! @brief The deployable WONDER and its ablations (`tab:ablation_results`) as methods of the
+//! episodes' registry, from model files:
+//! | name | world model | election | rounds |
+//! |---|---|---|---|
+//! | `wonder` | JEPA after stage 3 (`wonder.wnn`) | PPO actor after stage 3 | R |
+//! | `wonder-dr` | DR, no alignment loss (`wonder-dr.wnn`) | its PPO actor | R |
+//! | `wonder-no-election` | as `wonder` | deterministic reduction (greedy, End when no score is positive) | R |
+//! | `wonder-no-alternating` | stage 1 JEPA (`wonder-stage2.wnn`) | PPO actor after stage 2 | R |
+//! | `wonder-r1` | as `wonder` | as `wonder` | 1 |
+//! Every one is deployable: it runs the on-board planner (onboard/planner.hpp) behind the link
+//! guard through harness::DeployableMethod. A model file is a bundle: the four JEPA networks,
+//! the election's networks when it was trained, and metadata (fingerprint.hpp).
+#ifndef WONDER_HARNESS_LEARNED_METHODS_HPP
+#define WONDER_HARNESS_LEARNED_METHODS_HPP
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <wonder/core/params.hpp>
+#include <wonder/error.hpp>
+#include <wonder/harness/deployable_method.hpp>
+#include <wonder/nn/election_actor.hpp>
+#include <wonder/nn/jepa.hpp>
+#include <wonder/nn/model_io.hpp>
+#include <wonder/onboard/planner.hpp>
+#include <wonder/onboard/world_model.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+#include <wonder/swarm/methods.hpp>
+
+namespace wonder::harness {
+
+//! What one model file holds.
+struct LearnedBundle {
+    std::shared_ptr<const nn::JepaWorldModel> world;
+    std::shared_ptr<const nn::ElectionActor> election;  //!< null before stage 2
+    nn::ModelMetadata metadata;
+};
+
+//! Whether a model file holds election networks.
+[[nodiscard]] inline bool has_election(const std::vector<nn::NamedMlp>& networks) {
+    for (const auto& n : networks) {
+        if (n.name == "election.proposal") {
+            return true;
+        }
+    }
+    return false;
+}
+
+//! Reads a bundle; throws wonder::Error naming the file when it is not one.
+[[nodiscard]] inline LearnedBundle load_bundle(const std::filesystem::path& path) {
+    nn::ModelFile file = nn::load_model_file(path);
+    LearnedBundle b;
+    try {
+        b.world = std::make_shared<const nn::JepaWorldModel>(
+            nn::JepaWorldModel::from_networks(file.networks));
+        if (has_election(file.networks)) {
+            b.election = std::make_shared<const nn::ElectionActor>(
+                nn::ElectionActor::from_networks(file.networks));
+        }
+    } catch (const Error& e) {
+        wonder::detail::fail(ErrorCode::parse_error, path.string(), ": ", e.what());
+    }
+    b.metadata = std::move(file.metadata);
+    return b;
+}
+
+//! Writes a bundle.
+inline void save_bundle(const std::filesystem::path& path,
+                        const nn::JepaWorldModel& world,
+                        const nn::ElectionActor* election,
+                        const nn::ModelMetadata& metadata) {
+    std::vector<nn::NamedMlp> nets = world.named_networks();
+    if (election != nullptr) {
+        for (auto& n : election->named_networks()) {
+            nets.push_back(std::move(n));
+        }
+    }
+    nn::save_models(path, nets, metadata);
+}
+
+//! A learned WONDER method: the planner over a bundle's world model and an election.
+template <class Pol>
+class LearnedWonderMethod final : public swarm::Method {
+public:
+    using Planner = onboard::OnboardPlanner<onboard::LearnedWorldModel, Pol>;
+
+    LearnedWonderMethod(LearnedBundle bundle, Pol policy, onboard::PlannerOptions options)
+        : bundle_(std::move(bundle)),
+          model_(*bundle_.world),
+          method_(std::make_unique<Planner>(model_, std::move(policy), options)) {}
+
+    LearnedWonderMethod(const LearnedWonderMethod&) = delete;
+    LearnedWonderMethod& operator=(const LearnedWonderMethod&) = delete;
+
+    [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
+                                         const swarm::DecisionContext& ctx) override {
+        return method_.decide(env, ctx);
+    }
+
+    [[nodiscard]] const onboard::OnboardPlan& last_plan() const noexcept {
+        return method_.last_plan();
+    }
+
+private:
+    LearnedBundle bundle_;              // owns the networks the model points into
+    onboard::LearnedWorldModel model_;  // the planner points to it: never moved
+    DeployableMethod<Planner> method_;
+};
+
+//! The election of a bundle: its actor, greedy (the most probable action).
+[[nodiscard]] inline nn::LearnedElection election_of(const LearnedBundle& b, const char* name) {
+    if (!b.election) {
+        wonder::detail::fail(ErrorCode::invalid_argument, name,
+                             " needs a model file with a trained election (stage 2)");
+    }
+    return nn::LearnedElection{b.election.get(), false};
+}
+
+//! The model files of the learned methods; a method is registered when its file is given.
+struct LearnedModelFiles {
+    std::optional<LearnedBundle> wonder;          //!< wonder, wonder-no-election, wonder-r1
+    std::optional<LearnedBundle> stage2;          //!< wonder-no-alternating
+    std::optional<LearnedBundle> direct_ranking;  //!< wonder-dr
+};
+
+//! Registers the methods of the table above whose model files are present; a file without
+//! election networks (after stage 1 only) gives the methods that need none.
+inline void add_learned_methods(swarm::MethodRegistry& registry, const LearnedModelFiles& files) {
+    const auto add = [&registry](std::string name, std::string description, LearnedBundle b,
+                                 bool learned_election, std::optional<std::size_t> rounds) {
+        if (learned_election && !b.election) {
+            return;  // a stage-1 file: only the methods without a learned election
+        }
+        registry.add(std::move(name), std::move(description),
+                     [b, learned_election,
+                      rounds](const swarm::MethodOptions& o) -> std::unique_ptr<swarm::Method> {
+                         onboard::PlannerOptions options;
+                         options.negotiation = o.negotiation;
+                         if (rounds) {
+                             options.negotiation.rounds = *rounds;
+                         }
+                         if (learned_election) {
+                             return std::make_unique<LearnedWonderMethod<nn::LearnedElection>>(
+                                 b, nn::LearnedElection{b.election.get(), false}, options);
+                         }
+                         return std::make_unique<LearnedWonderMethod<reference::GreedyPolicy>>(
+                             b, reference::GreedyPolicy{}, options);
+                     });
+    };
+    if (files.wonder) {
+        add("wonder", "WONDER: JEPA world model and PPO election, learned, deployable",
+            *files.wonder, true, std::nullopt);
+        add("wonder-no-election",
+            "WONDER w/o election module: deterministic reduction (greedy) on the JEPA scores",
+            *files.wonder, false, std::nullopt);
+        add("wonder-r1", "WONDER w/o multi-round negotiation: R = 1", *files.wonder, true, 1);
+    }
+    if (files.stage2) {
+        add("wonder-no-alternating", "WONDER w/o alternating update: stage 1 and 2 only",
+            *files.stage2, true, std::nullopt);
+    }
+    if (files.direct_ranking) {
+        add("wonder-dr", "WONDER w/o JEPA: the direct-ranking world model (no alignment loss)",
+            *files.direct_ranking, true, std::nullopt);
+    }
+}
+
+}  // namespace wonder::harness
+
+#endif  // WONDER_HARNESS_LEARNED_METHODS_HPP

@@ -1,0 +1,118 @@
+// Deployable methods in episodes: the learned planner behind the link guard keeps C = 1 at every
+// synchronisation state without evaluating a plan, and its decisions do not change when the
+// simulator's radio field does (other reflection settings) for the same states.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <wonder/harness/deployable_method.hpp>
+#include <wonder/harness/fingerprint.hpp>
+#include <wonder/harness/learned_methods.hpp>
+#include <wonder/swarm/episode.hpp>
+
+#include "onboard/fixtures.hpp"
+
+using namespace wonder;
+using namespace wonder::harness;
+using wonder::onboard::testing::random_feasible;
+using wonder::onboard::testing::small_params;
+using wonder::onboard::testing::small_scene;
+
+namespace {
+
+LearnedBundle random_bundle(std::uint64_t seed) {
+    LearnedBundle b;
+    b.world = std::make_shared<const nn::JepaWorldModel>(
+        nn::JepaShape{.feature_dim = onboard::deployment_input_size, .latent_dim = 8, .hidden = 16},
+        seed);
+    b.election = std::make_shared<const nn::ElectionActor>(8, 13, 16, seed + 1);
+    return b;
+}
+
+}  // namespace
+
+TEST_CASE("learned methods run episodes through the registry and keep C = 1") {
+    swarm::MethodRegistry registry = swarm::builtin_methods();
+    LearnedModelFiles files;
+    files.wonder = random_bundle(3);
+    files.stage2 = random_bundle(4);
+    files.direct_ranking = random_bundle(5);
+    add_learned_methods(registry, files);
+    swarm::EpisodeConfig config;
+    config.uavs = 5;
+    config.warmup_steps = 5;
+    config.method_steps = 10;
+    config.seed = 1;
+    for (const char* name :
+         {"wonder", "wonder-no-election", "wonder-r1", "wonder-no-alternating", "wonder-dr"}) {
+        CAPTURE(name);
+        swarm::RadioEnvironment env(small_scene(3), small_params());
+        const auto result = swarm::run_episode(env, registry, name, config);
+        REQUIRE(env.network().connectivity == 1.0);
+        for (const auto& s : result.steps) {
+            if (s.phase == swarm::EpisodePhase::method) {
+                CHECK(s.connectivity == 1.0);
+            }
+            if (s.decision) {
+                CHECK(s.stats.negotiated);
+                CHECK(s.stats.evaluations == 0);
+            }
+        }
+    }
+    // A stage-1 file (no election) gives only the method that needs none.
+    swarm::MethodRegistry stage1;
+    LearnedModelFiles f;
+    f.wonder = random_bundle(3);
+    f.wonder->election.reset();
+    add_learned_methods(stage1, f);
+    CHECK(stage1.contains("wonder-no-election"));
+    CHECK_FALSE(stage1.contains("wonder"));
+    CHECK_FALSE(stage1.contains("wonder-r1"));
+}
+
+TEST_CASE("a deployable method decides the same when only the radio field changes") {
+    const std::uint64_t seed = derive_seed(81, 1);
+    CAPTURE(seed);
+    swarm::RadioEnvironmentParams truth = small_params();
+    swarm::RadioEnvironmentParams other = small_params();
+    other.a2g.wall_reflections = false;
+    other.a2g.ground_reflection_coefficient = 0.9;
+    swarm::RadioEnvironment a(small_scene(3), truth);
+    swarm::RadioEnvironment b(small_scene(3), other);
+    const LearnedBundle bundle = random_bundle(7);
+    using Method = LearnedWonderMethod<nn::LearnedElection>;
+    Method ma(bundle, nn::LearnedElection{bundle.election.get(), false}, {});
+    Method mb(bundle, nn::LearnedElection{bundle.election.get(), false}, {});
+    Rng rng(seed);
+    std::size_t moved = 0;
+    std::size_t fields_differ = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+        const auto points = random_feasible(a.lattice(), 6, rng);
+        a.set_positions(points);
+        b.set_positions(points);
+        fields_differ += a.metrics().score != b.metrics().score ? 1 : 0;
+        swarm::DecisionContext ctx;
+        ctx.seed = derive_seed(seed, trial);
+        const swarm::Decision da = ma.decide(a, ctx);
+        const swarm::Decision db = mb.decide(b, ctx);
+        CHECK(da.plan == db.plan);
+        CHECK(da.steps == db.steps);
+        CHECK(da.stats.bits == db.stats.bits);
+        moved += da.stats.moved;
+    }
+    CHECK(fields_differ == 6);  // the truth really changed
+    CHECK(moved > 0);           // and the decisions were not trivially empty
+}
+
+TEST_CASE("fingerprints name what differs") {
+    swarm::RadioEnvironmentParams p;
+    const std::string base = simulator_fingerprint(p, 2.0);
+    CHECK(fingerprint_differences(base, base).empty());
+    p.a2a.backhaul_radius = 40.0;
+    const auto d = fingerprint_differences(base, simulator_fingerprint(p, 4.0));
+    REQUIRE(d.size() == 2);
+    CHECK(d[0] == "a2a.backhaul: trained 150, now 40");
+    CHECK(d[1] == "grid.cell: trained 2, now 4");
+}
