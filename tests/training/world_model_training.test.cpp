@@ -1,6 +1,7 @@
-// Stage 1 on a small city: the collected metric changes are the oracle's (checked against
-// direct plan evaluations), the pretraining lowers the objective, the trained model ranks the
-// oracle's best candidates higher than the untrained one, and it negotiates as a WorldModel.
+// Stage 1 on a small city: labelled situations from a labelling episode become samples whose
+// features are the on-board deployment inputs, the pretraining lowers the objective and raises
+// the per-UAV recall, the quality measures equal values computed here, and the trained model
+// negotiates on board.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,11 +10,11 @@
 
 #include <doctest/doctest.h>
 
-#include <wonder/core/plan.hpp>
 #include <wonder/core/rng.hpp>
 #include <wonder/negotiation/negotiate.hpp>
-#include <wonder/onboard/jepa_radio_model.hpp>
+#include <wonder/onboard/world_model.hpp>
 #include <wonder/reference/greedy_policy.hpp>
+#include <wonder/training/data_generation.hpp>
 #include <wonder/training/world_model_training.hpp>
 
 #include "onboard/fixtures.hpp"
@@ -21,57 +22,60 @@
 using namespace wonder;
 using namespace wonder::onboard;
 using namespace wonder::training;
+using wonder::onboard::testing::map_of;
+using wonder::onboard::testing::onboard_at;
+using wonder::onboard::testing::small_params;
+using wonder::onboard::testing::small_scene;
 
-namespace {
-
-// recall@3 over every group, with the tab:params weights.
-double recall_at_3(const nn::JepaWorldModel& model, const WorldModelSamples& samples) {
-    std::vector<std::uint32_t> all(samples.groups);
-    std::iota(all.begin(), all.end(), 0U);
-    const physics::MetricParams mp;
-    return top_k_recall(model, samples, all, 3, mp.weights);
+TEST_CASE("spearman equals the closed form on small cases") {
+    const std::vector<double> a{1, 2, 3, 4, 5};
+    CHECK(spearman(a, std::vector<double>{2, 4, 6, 8, 10}) == doctest::Approx(1.0));
+    CHECK(spearman(a, std::vector<double>{5, 4, 3, 2, 1}) == doctest::Approx(-1.0));
+    // 1 - 6 sum d^2 / (n (n^2 - 1)) with d = (0, 0, 1, -1, 0): 1 - 12/120 = 0.9.
+    CHECK(spearman(a, std::vector<double>{1, 2, 4, 3, 5}) == doctest::Approx(0.9));
+    // Ties take the average rank: (1, 2.5, 2.5, 4) against (1, 2, 3, 4).
+    const double r = spearman(std::vector<double>{1, 2, 2, 3}, std::vector<double>{1, 2, 3, 4});
+    CHECK(r == doctest::Approx(4.5 / std::sqrt(4.5 * 5.0)));
+    CHECK(spearman(a, std::vector<double>{3, 3, 3, 3, 3}) == 0.0);
 }
 
-}  // namespace
-
-TEST_CASE("stage 1: oracle samples, pretraining, recall, and negotiating with the model") {
-    swarm::RadioEnvironment env(testing::small_scene(), testing::small_params());
+TEST_CASE("stage 1: situations to samples, pretraining, recall, negotiating on board") {
     const std::uint64_t seed = derive_seed(67, 2);
     CAPTURE(seed);
-    Rng rng(seed);
+    swarm::EpisodeConfig config;
+    config.uavs = 5;
+    config.warmup_steps = 5;
+    config.method_steps = 10;
+    const SampleSet set = generate_samples(small_scene(), small_params(), config,
+                                           swarm::MethodOptions{}, {"train", 3, 0, "f"});
+    swarm::RadioEnvironment env(small_scene(), small_params());
+    const auto map = map_of(env);
     WorldModelSamples samples;
-    for (int state = 0; state < 3; ++state) {
-        env.set_positions(testing::random_feasible(env.lattice(), 4, rng));
-        collect_world_model_samples(env, 1, derive_seed(seed, static_cast<std::uint64_t>(state)),
-                                    samples);
-    }
-    REQUIRE(samples.groups == 3 * 4 * 2);
-    REQUIRE(samples.size() > 100);
-
-    // The last state's first group (UAV 0, empty context) against direct evaluations.
-    const std::size_t first = [&] {
-        std::size_t s = 0;
-        while (samples.group[s] != 3 * 4 * 2 - 8) {
-            ++s;
+    append_situations(*map, set, samples);
+    REQUIRE(samples.groups == set.situations.size());
+    // Features of the first situation equal the deployment input written directly.
+    {
+        const Situation& x = set.situations.front();
+        const OnboardEnvironment on(*map, x.positions);
+        std::vector<Commit<swarm::Trajectory>> context;
+        for (const auto& c : x.context) {
+            context.push_back({c.agent, c.candidate, c.trajectory, 1, 0.0F});
         }
-        return s;
-    }();
-    const JointPlan base(env.agent_count());
-    const PlanValue before = env.evaluate(base);
-    for (std::size_t k = 0; k < 5; ++k) {
-        CAPTURE(k);
-        const PlanValue after =
-            env.evaluate(base.with(AgentId{0}, CandidateIndex{static_cast<std::uint32_t>(k)}));
-        for (std::size_t m = 0; m < 7; ++m) {
-            CHECK(
-                samples.delta_mu[(first + k) * 7 + m] ==
-                doctest::Approx((after.metrics[m] - before.metrics[m]) / delta_unit).epsilon(1e-5));
-        }
+        const DeploymentInput input(on.view(x.agent), context);
+        std::vector<float> column(deployment_input_size);
+        input.write(on.candidates(x.agent)[4], on.endpoints(x.agent)[4], column);
+        CHECK(std::equal(column.begin(), column.end(),
+                         samples.features.begin() + 4 * deployment_input_size));
+        CHECK(samples.delta_mu[4 * 7 + 0] == doctest::Approx(x.delta_mu[4][0] / delta_unit));
     }
 
     nn::JepaWorldModel model(
         nn::JepaShape{.feature_dim = deployment_input_size, .latent_dim = 16, .hidden = 32}, seed);
-    const double recall_before = recall_at_3(model, samples);
+    std::vector<std::uint32_t> all(samples.groups);
+    std::iota(all.begin(), all.end(), 0U);
+    const auto& w = physics::MetricParams{}.weights;
+    const std::vector<double> weights(w.begin(), w.end());
+    const WorldModelQuality before = world_model_quality(model, samples, all, weights);
     WorldModelTrainParams params;
     params.epochs = 40;
     params.groups_per_batch = 6;
@@ -84,25 +88,60 @@ TEST_CASE("stage 1: oracle samples, pretraining, recall, and negotiating with th
             ++calls;
         });
     CHECK(calls == 40);
-    CAPTURE(curve.front());
-    CAPTURE(curve.back());
     CHECK(curve.back() < 0.5 * curve.front());
-    const double recall_after = recall_at_3(model, samples);
-    CAPTURE(recall_before);
-    CAPTURE(recall_after);
-    CHECK(recall_after > recall_before);
+    const WorldModelQuality after = world_model_quality(model, samples, all, weights);
+    CAPTURE(before.recall[2]);
+    CAPTURE(after.recall[2]);
+    CHECK(after.recall[2] > before.recall[2]);
+    CHECK(after.spearman_pooled > before.spearman_pooled);
+    CHECK(after.score_mae < before.score_mae);
+    // recall@k is non-decreasing in k and recall@61 would be 1.
+    for (std::size_t k = 1; k < after.recall.size(); ++k) {
+        CHECK(after.recall[k] >= after.recall[k - 1]);
+    }
+    // The per-UAV recall@1 computed here: the predicted best is the true best.
+    {
+        const nn::JepaBatch b = samples.batch(all);
+        const Eigen::MatrixXd p = model.predict(b.features);
+        const Eigen::Map<const Eigen::VectorXd> wv(weights.data(), 7);
+        std::size_t hits = 0;
+        for (std::uint32_t g = 0; g < samples.groups; ++g) {
+            double best_true = -1e300;
+            double best_pred = -1e300;
+            long arg_true = -1;
+            long arg_pred = -1;
+            for (std::size_t c = 0; c < b.group.size(); ++c) {
+                if (b.group[c] != g) {
+                    continue;
+                }
+                const auto col = static_cast<Eigen::Index>(c);
+                if (wv.dot(b.delta_mu.col(col)) > best_true) {
+                    best_true = wv.dot(b.delta_mu.col(col));
+                    arg_true = static_cast<long>(c);
+                }
+                if (wv.dot(p.col(col)) > best_pred) {
+                    best_pred = wv.dot(p.col(col));
+                    arg_pred = static_cast<long>(c);
+                }
+            }
+            hits += arg_true == arg_pred ? 1 : 0;
+        }
+        CHECK(after.recall[0] ==
+              doctest::Approx(static_cast<double>(hits) / static_cast<double>(samples.groups)));
+    }
     MESSAGE("objective " << curve.front() << " -> " << curve.back() << ", recall@3 "
-                         << recall_before << " -> " << recall_after);
+                         << before.recall[2] << " -> " << after.recall[2]);
 
-    // The trained model negotiates: finite proposals and a plan.
-    const JepaRadioModel world(env, model);
-    const auto result = negotiate(env, world, reference::GreedyPolicy{}, NegotiationParams{});
+    // The trained model negotiates on board.
+    env.set_positions(set.situations.front().positions);
+    const OnboardEnvironment on = onboard_at(env, *map);
+    const LearnedWorldModel world(model);
+    const auto result = negotiate(on, world, reference::GreedyPolicy{}, NegotiationParams{});
     CHECK(result.plan.agent_count() == env.agent_count());
     CHECK(result.rounds_run >= 1);
 }
 
-TEST_CASE("a JEPA model of the wrong size is refused by the radio world model") {
-    swarm::RadioEnvironment env(testing::small_scene(), testing::small_params());
+TEST_CASE("a JEPA model of the wrong size is refused by the on-board world model") {
     const nn::JepaWorldModel wrong(nn::JepaShape{.feature_dim = 10}, 1);
-    CHECK_THROWS_WITH_AS(JepaRadioModel(env, wrong), doctest::Contains("takes 10 features"), Error);
+    CHECK_THROWS_WITH_AS(LearnedWorldModel{wrong}, doctest::Contains("takes 10 features"), Error);
 }

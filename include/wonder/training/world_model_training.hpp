@@ -1,18 +1,27 @@
 //! @file world_model_training.hpp
-//! @brief Stage 1 of `alg:wonder_training`: training samples for the JEPA world model from the
-//! oracle's exact metric changes, and the pretraining loop.
+//! @brief Stage 1 of `alg:wonder_training`: the world model's training samples built from
+//! labelled situations (sample_file.hpp), the pretraining loop, and the measures it is selected
+//! and reported by on scenes it never trained on.
 //!
-//! A sample is one (UAV i, candidate k) of one state and context: x = deployment_input, Delta mu
-//! = the oracle's exact change of the seven normalised metrics when k is added to the context
-//! (reference::OracleModel, `eq:target_metric_change`) divided by delta_unit, the candidate's
-//! endpoint / range_scale, and a group id per (state, context, UAV): the candidates ranked
-//! against each other and paired by the coherence loss. Contexts are the empty one and, when
-//! asked, random sets of other UAVs' commits (each a random candidate), so the model learns how
-//! committed trajectories change a candidate's value.
+//! A sample is one (UAV i, candidate k) of one situation: x = the deployment input
+//! (onboard/deployment_input.hpp) computed from the scene's static map, the situation's
+//! positions and context; Delta mu = the oracle's exact change of the seven normalised metrics
+//! divided by delta_unit; the candidate's endpoint / range_scale (for the coherence loss); and a
+//! group id per situation, the candidates ranked against each other.
+//!
+//! Measures (on a held-out set, e.g. the validation scenes):
+//! - per-UAV recall@k: the share of situations whose best candidate (by w^T Delta mu) is among
+//!   the k best predicted ones (not the paper's recall, which is over the union of all UAVs'
+//!   Top-K_c along the sequential rule: training/recall.hpp);
+//! - calibration, because the reductions compare scores across UAVs: the mean absolute error of
+//!   the predicted change of J, and Spearman's rank correlation of the predicted with the true
+//!   change of J over all samples pooled (across UAVs and states) and within a situation.
 #ifndef WONDER_TRAINING_WORLD_MODEL_TRAINING_HPP
 #define WONDER_TRAINING_WORLD_MODEL_TRAINING_HPP
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -23,18 +32,17 @@
 
 #include <Eigen/Core>
 
-#include <wonder/concepts/world_model.hpp>
-#include <wonder/core/plan.hpp>
 #include <wonder/core/proposal.hpp>
 #include <wonder/core/rng.hpp>
 #include <wonder/error.hpp>
 #include <wonder/nn/adam.hpp>
 #include <wonder/nn/jepa.hpp>
 #include <wonder/onboard/deployment_input.hpp>
-#include <wonder/onboard/jepa_radio_model.hpp>
-#include <wonder/reference/oracle_model.hpp>
-#include <wonder/swarm/observation.hpp>
-#include <wonder/swarm/radio_environment.hpp>
+#include <wonder/onboard/onboard_environment.hpp>
+#include <wonder/onboard/static_map.hpp>
+#include <wonder/onboard/world_model.hpp>
+#include <wonder/physics/metrics.hpp>
+#include <wonder/training/sample_file.hpp>
 
 namespace wonder::training {
 
@@ -98,63 +106,40 @@ struct WorldModelSamples {
     }
 };
 
-//! Appends the samples of every UAV of the environment's current state: the empty context and
-//! `random_contexts` random ones (of 1 to 3 other UAVs' commits), drawn from `seed`.
-inline void collect_world_model_samples(swarm::RadioEnvironment& env,
-                                        std::size_t random_contexts,
-                                        std::uint64_t seed,
-                                        WorldModelSamples& out,
-                                        const swarm::ObservationParams& params = {}) {
-    const std::size_t n = env.agent_count();
-    reference::OracleModel<swarm::RadioEnvironment> oracle(env);
-    CandidateScores scores;
-    Rng rng(seed);
+//! Appends the samples of every situation of `set` (a scene whose static map is `map`).
+inline void append_situations(const onboard::StaticMap& map,
+                              const SampleSet& set,
+                              WorldModelSamples& out,
+                              const onboard::ObservationParams& params = {}) {
     std::vector<float> column(deployment_input_size);
-    const double step = env.params().mobility.step;
-    const std::vector<physics::Vec3> uavs = env.uav_positions(env.positions());
-    for (std::size_t i = 0; i < n; ++i) {
-        const AgentId agent = agent_at(i);
+    std::vector<Commit<swarm::Trajectory>> context;
+    const swarm::Lattice& lattice = map.lattice();
+    for (const Situation& s : set.situations) {
+        const onboard::OnboardEnvironment env(map, s.positions);
+        const AgentId agent = s.agent;
         const auto& candidates = env.candidates(agent);
-        const swarm::Observation o = swarm::local_observation(env, agent, params);
-        for (std::size_t c = 0; c <= random_contexts; ++c) {
-            std::vector<Commit<swarm::Trajectory>> context;
-            if (c > 0 && n > 1) {
-                const std::size_t count = 1 + rng.below(std::min<std::size_t>(3, n - 1));
-                while (context.size() < count) {
-                    const std::size_t j = rng.below(n);
-                    const bool taken =
-                        std::any_of(context.begin(), context.end(),
-                                    [&](const auto& x) { return x.agent.index() == j; });
-                    if (j == i || taken) {
-                        continue;
-                    }
-                    const auto& cj = env.candidates(agent_at(j));
-                    Commit<swarm::Trajectory> commit;
-                    commit.agent = agent_at(j);
-                    commit.candidate =
-                        CandidateIndex{static_cast<CandidateIndex::rep_type>(rng.below(cj.size()))};
-                    commit.trajectory = cj[commit.candidate.index()];
-                    context.push_back(commit);
-                }
+        if (candidates.size() != s.delta_mu.size()) {
+            wonder::detail::fail(ErrorCode::invalid_input, "a situation of UAV ", agent, " has ",
+                                 s.delta_mu.size(), " labels for ", candidates.size(),
+                                 " candidates on this map (another scene or configuration?)");
+        }
+        context.clear();
+        for (const ContextEntry& c : s.context) {
+            context.push_back({c.agent, c.candidate, c.trajectory, 1, 0.0F});
+        }
+        const onboard::DeploymentInput input(env.view(agent), context, params);
+        const auto& endpoints = env.endpoints(agent);
+        const std::uint32_t g = out.groups++;
+        for (std::size_t k = 0; k < candidates.size(); ++k) {
+            input.write(candidates[k], endpoints[k], column);
+            out.features.insert(out.features.end(), column.begin(), column.end());
+            for (const float v : s.delta_mu[k]) {
+                out.delta_mu.push_back(static_cast<float>(v / onboard::delta_unit));
             }
-            const AgentView<swarm::RadioEnvironment> view{
-                agent, SubgraphId{0}, candidates, env.neighbours(agent), {}};
-            oracle.score(view, std::span<const Commit<swarm::Trajectory>>(context), scores);
-            const std::uint32_t g = out.groups++;
-            for (std::size_t k = 0; k < candidates.size(); ++k) {
-                deployment_input(env, agent, o, candidates[k], context, column, params);
-                out.features.insert(out.features.end(), column.begin(), column.end());
-                const auto d = scores.delta(k);
-                for (const float v : d) {
-                    out.delta_mu.push_back(static_cast<float>(v / delta_unit));
-                }
-                const auto disp = candidates[k].displacement();
-                out.endpoints.push_back(
-                    static_cast<float>((uavs[i].x + step * disp[0]) / params.range_scale));
-                out.endpoints.push_back(
-                    static_cast<float>((uavs[i].y + step * disp[1]) / params.range_scale));
-                out.group.push_back(g);
-            }
+            const physics::Vec3 e = lattice.position(endpoints[k]);
+            out.endpoints.push_back(static_cast<float>(e.x / params.range_scale));
+            out.endpoints.push_back(static_cast<float>(e.y / params.range_scale));
+            out.group.push_back(g);
         }
     }
 }
@@ -200,6 +185,125 @@ inline void collect_world_model_samples(swarm::RadioEnvironment& env,
         hits += above < k ? 1U : 0U;
     }
     return static_cast<double>(hits) / static_cast<double>(members.size());
+}
+
+//! Spearman's rank correlation of a and b (average ranks for ties); 0 for fewer than 2 values
+//! or a constant side.
+[[nodiscard]] inline double spearman(std::span<const double> a, std::span<const double> b) {
+    if (a.size() != b.size()) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "spearman of ", a.size(), " and ",
+                             b.size(), " values");
+    }
+    const std::size_t n = a.size();
+    if (n < 2) {
+        return 0.0;
+    }
+    const auto ranks = [n](std::span<const double> v) {
+        std::vector<std::size_t> order(n);
+        std::iota(order.begin(), order.end(), std::size_t{0});
+        std::sort(order.begin(), order.end(),
+                  [&](std::size_t x, std::size_t y) { return v[x] < v[y]; });
+        std::vector<double> r(n);
+        for (std::size_t i = 0; i < n;) {
+            std::size_t j = i;
+            while (j + 1 < n && v[order[j + 1]] == v[order[i]]) {
+                ++j;
+            }
+            const double mean = 0.5 * static_cast<double>(i + j);
+            for (std::size_t k = i; k <= j; ++k) {
+                r[order[k]] = mean;
+            }
+            i = j + 1;
+        }
+        return r;
+    };
+    const std::vector<double> ra = ranks(a);
+    const std::vector<double> rb = ranks(b);
+    const double mean = 0.5 * static_cast<double>(n - 1);
+    double sab = 0.0;
+    double saa = 0.0;
+    double sbb = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        sab += (ra[i] - mean) * (rb[i] - mean);
+        saa += (ra[i] - mean) * (ra[i] - mean);
+        sbb += (rb[i] - mean) * (rb[i] - mean);
+    }
+    return saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : 0.0;
+}
+
+//! How well a world model predicts on a set of situations (file comment).
+struct WorldModelQuality {
+    std::size_t situations = 0;
+    std::size_t samples = 0;
+    std::array<double, 5> recall{};    //!< per-UAV recall@k, k = 1..5
+    double score_mae = 0.0;            //!< mean |predicted - true| change of J
+    double true_score_mean_abs = 0.0;  //!< mean |true change of J|, the scale of the error
+    double spearman_pooled = 0.0;      //!< over all samples of all situations
+    double spearman_within = 0.0;      //!< mean over situations
+};
+
+//! The measures of `model` on the given groups of `samples`.
+[[nodiscard]] inline WorldModelQuality world_model_quality(const nn::JepaWorldModel& model,
+                                                           const WorldModelSamples& samples,
+                                                           std::span<const std::uint32_t> groups,
+                                                           std::span<const double> metric_weights) {
+    if (groups.empty() || metric_weights.size() != physics::metric_count) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "world-model quality over ",
+                             groups.size(), " groups with ", metric_weights.size(),
+                             " metric weights");
+    }
+    std::vector<std::uint32_t> sorted(groups.begin(), groups.end());
+    std::sort(sorted.begin(), sorted.end());
+    const nn::JepaBatch b = samples.batch(sorted);
+    const Eigen::MatrixXd predicted = model.predict(b.features);
+    const Eigen::Map<const Eigen::VectorXd> w(metric_weights.data(),
+                                              static_cast<Eigen::Index>(metric_weights.size()));
+    std::map<std::uint32_t, std::vector<Eigen::Index>> members;
+    for (std::size_t c = 0; c < b.group.size(); ++c) {
+        members[b.group[c]].push_back(static_cast<Eigen::Index>(c));
+    }
+    WorldModelQuality q;
+    q.situations = members.size();
+    q.samples = b.group.size();
+    std::vector<double> all_pred;
+    std::vector<double> all_true;
+    double within = 0.0;
+    for (const auto& [g, cols] : members) {
+        std::vector<double> pred;
+        std::vector<double> truth;
+        for (const Eigen::Index c : cols) {
+            pred.push_back(w.dot(predicted.col(c)));
+            truth.push_back(w.dot(b.delta_mu.col(c)));
+        }
+        std::size_t best = 0;
+        for (std::size_t j = 1; j < truth.size(); ++j) {
+            best = truth[j] > truth[best] ? j : best;
+        }
+        std::size_t above = 0;
+        for (std::size_t j = 0; j < pred.size(); ++j) {
+            above += (pred[j] > pred[best] || (pred[j] == pred[best] && j < best)) ? 1U : 0U;
+        }
+        for (std::size_t k = 0; k < q.recall.size(); ++k) {
+            q.recall[k] += above <= k ? 1.0 : 0.0;
+        }
+        for (std::size_t j = 0; j < pred.size(); ++j) {
+            q.score_mae += std::abs(pred[j] - truth[j]);
+            q.true_score_mean_abs += std::abs(truth[j]);
+        }
+        within += spearman(pred, truth);
+        all_pred.insert(all_pred.end(), pred.begin(), pred.end());
+        all_true.insert(all_true.end(), truth.begin(), truth.end());
+    }
+    const double n = static_cast<double>(q.situations);
+    for (double& r : q.recall) {
+        r /= n;
+    }
+    // Scores are in units of delta_unit here; report the change of J itself.
+    q.score_mae *= delta_unit / static_cast<double>(q.samples);
+    q.true_score_mean_abs *= delta_unit / static_cast<double>(q.samples);
+    q.spearman_pooled = spearman(all_pred, all_true);
+    q.spearman_within = within / n;
+    return q;
 }
 
 //! Knobs of the pretraining loop.
