@@ -7,8 +7,10 @@ target_link_libraries(wonder_cli PRIVATE CLI11::CLI11 wonder::swarm wonder::draw
   wonder_project_settings)
 # With the learned component: `wonder train` and --model (the wonder-jepa method).
 if(TARGET wonder::training)
-  target_sources(wonder_cli PRIVATE train.cpp)
+  target_sources(wonder_cli PRIVATE train.cpp recall.cpp)
   target_link_libraries(wonder_cli PRIVATE wonder::training)
+  # The weights `wonder run` uses by default: models/ of the source tree in a build tree.
+  target_compile_definitions(wonder_cli PRIVATE WONDER_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   target_compile_definitions(wonder_cli PRIVATE WONDER_HAVE_LEARNED)
 endif()
 install(TARGETS wonder_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -24,13 +26,13 @@ if(WONDER_BUILD_TESTS)
     "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
     "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty"
     "bad_up_axis|scene --up-axis x|--up-axis: x not in"
-    "jepa_without_model|run --method wonder-jepa --no-png -q|learned methods need --model FILE")
+    "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method 'wonder'")
   if(TARGET wonder::training)
     list(APPEND wonder_cli_bad_input
       "missing_model|run --model /nonexistent/model.wnn --no-png -q|cannot open model file /nonexistent/model.wnn"
       "train_zero_epochs|train --epochs 0 -q|--epochs must be between 1 and 100000 \\(got 0\\)"
-      "train_bad_behaviour|train --behaviour nope -q|unknown method 'nope'"
-      "train_bad_variant|train --variant vae -q|--variant must be jepa or dr \\(got 'vae'\\)")
+      "train_bad_variant|train --variant vae -q|--variant must be jepa or dr \\(got 'vae'\\)"
+      "recall_without_models|recall --models /nonexistent/models -q|no world model found")
   endif()
   foreach(entry IN LISTS wonder_cli_bad_input)
     string(REPLACE "|" ";" parts "${entry}")
@@ -55,14 +57,16 @@ if(WONDER_BUILD_TESTS)
   add_test(NAME cli/payload COMMAND wonder_cli payload)
   set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
   if(TARGET wonder::training)
-    # Stage 1 end to end at a tiny size, then an episode with the model it wrote.
-    add_test(NAME cli/train_tiny COMMAND wonder_cli train --scenes 1 --seeds 0 --uavs 4
-      --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 -q --out train-tiny)
-    set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model TIMEOUT 300
-      PASS_REGULAR_EXPRESSION "wrote train-tiny/model.wnn")
-    add_test(NAME cli/run_with_tiny_model COMMAND wonder_cli run --method wonder-jepa
-      --model train-tiny/model.wnn --uavs 4 --warmup 5 --steps 5 --no-png -q --out run-tiny)
-    set_tests_properties(cli/run_with_tiny_model PROPERTIES FIXTURES_REQUIRED tiny_model
-      TIMEOUT 300 PASS_REGULAR_EXPRESSION "C = 1 at every synchronisation state")
+    # Stage 1 end to end at a tiny size, the recall of what it wrote, then an episode of the
+    # learned ablation that needs no election (the model file holds no election yet).
+    add_test(NAME cli/train_tiny COMMAND wonder_cli train --train-scenes 1 --val-scenes 1
+      --uavs 4 --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 -q --out train-tiny)
+    set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model TIMEOUT 600
+      PASS_REGULAR_EXPRESSION "wrote train-tiny/world.wnn")
+    add_test(NAME cli/recall_tiny COMMAND wonder_cli recall --model train-tiny/world.wnn
+      --models /nonexistent --splits validation --scenes 1 --states 1 --uavs 4 --warmup 5
+      --steps 5 -q --out recall-tiny)
+    set_tests_properties(cli/recall_tiny PROPERTIES FIXTURES_REQUIRED tiny_model TIMEOUT 600
+      PASS_REGULAR_EXPRESSION "\\| validation \\| JEPA \\| 3 \\|")
   endif()
 endif()

@@ -22,7 +22,8 @@ Command add_gap_command(CLI::App& app);      // gap.cpp
 Command add_payload_command(CLI::App& app);  // payload.cpp
 Command add_scene_command(CLI::App& app);    // scene.cpp
 #ifdef WONDER_HAVE_LEARNED
-Command add_train_command(CLI::App& app);  // train.cpp
+Command add_train_command(CLI::App& app);   // train.cpp
+Command add_recall_command(CLI::App& app);  // recall.cpp
 #endif
 
 }  // namespace wonder_cli

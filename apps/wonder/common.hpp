@@ -27,9 +27,8 @@
 #include <wonder/swarm/methods.hpp>
 #include <wonder/swarm/radio_environment.hpp>
 #ifdef WONDER_HAVE_LEARNED
-#include <wonder/nn/jepa.hpp>
-#include <wonder/nn/model_io.hpp>
-#include <wonder/onboard/methods.hpp>
+#include <wonder/harness/fingerprint.hpp>
+#include <wonder/harness/learned_methods.hpp>
 #endif
 
 namespace wonder_cli {
@@ -232,14 +231,32 @@ struct EpisodeOptions {
     long long k_dep = 2;
     long long rounds = 3;
     long long threads = 0;
-    std::string model;     //!< a model file of `wonder train`: registers wonder-jepa
-    std::string dr_model;  //!< a model file of `wonder train --variant dr`: wonder-dr
+    //! Folder of the learned methods' model files (wonder.wnn, wonder-stage2.wnn,
+    //! wonder-dr.wnn); default: the weights shipped with wonder.
+    std::string models = default_models_dir();
+    std::string model;         //!< overrides models/wonder.wnn
+    std::string stage2_model;  //!< overrides models/wonder-stage2.wnn
+    std::string dr_model;      //!< overrides models/wonder-dr.wnn
+
+    static std::string default_models_dir() {
+#ifdef WONDER_MODELS_DIR
+        return WONDER_MODELS_DIR;
+#else
+        return "models";
+#endif
+    }
 
     void add_to(CLI::App& app) {
-        app.add_option("--model", model,
-                       "model file from `wonder train`; registers the learned method wonder-jepa");
+        app.add_option("--models", models,
+                       "folder of the learned methods' model files (wonder.wnn, "
+                       "wonder-stage2.wnn, wonder-dr.wnn)")
+            ->capture_default_str();
+        app.add_option("--model", model, "model file of `wonder` (instead of <models>/wonder.wnn)");
+        app.add_option(
+            "--stage2-model", stage2_model,
+            "model file of wonder-no-alternating (instead of <models>/wonder-stage2.wnn)");
         app.add_option("--dr-model", dr_model,
-                       "model file from `wonder train --variant dr`; registers wonder-dr");
+                       "model file of wonder-dr (instead of <models>/wonder-dr.wnn)");
         app.add_option("--uavs", uavs, "number of UAVs N")->capture_default_str();
         app.add_option("--warmup", warmup, "flocking warm-up steps T_w")->capture_default_str();
         app.add_option("--steps", steps, "steps of the evaluated method T_l")
@@ -290,31 +307,64 @@ struct EpisodeOptions {
     }
 };
 
-//! The built-in methods, and the learned ones when --model names a model file.
-inline MethodRegistry method_registry(const EpisodeOptions& o) {
-    MethodRegistry registry = builtin_methods();
-    if (!o.model.empty() || !o.dr_model.empty()) {
 #ifdef WONDER_HAVE_LEARNED
-        const auto load = [](const std::string& path) {
-            return std::make_shared<const wonder::nn::JepaWorldModel>(
-                wonder::nn::JepaWorldModel::from_networks(wonder::nn::load_models(path)));
-        };
-        if (!o.model.empty()) {
-            wonder::onboard::add_learned_method(registry, load(o.model));
+//! A bundle from an explicit file (which must exist) or the models folder's default file (which
+//! may be missing); warns on stderr when it was trained under another configuration.
+inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::string& explicit_file,
+                                                                  const std::string& folder,
+                                                                  const char* default_name,
+                                                                  const std::string& fingerprint) {
+    std::filesystem::path path = explicit_file;
+    if (path.empty()) {
+        path = std::filesystem::path(folder) / default_name;
+        if (!std::filesystem::exists(path)) {
+            return std::nullopt;
         }
-        if (!o.dr_model.empty()) {
-            wonder::onboard::add_learned_method(
-                registry, load(o.dr_model), "wonder-dr",
-                "WONDER w/o JEPA: direct-ranking world model (no alignment), greedy election, "
-                "connectivity guard");
-        }
-#else
-        fail(ErrorCode::invalid_argument,
-             "--model, --dr-model: this build has no learned methods "
-             "(configure with WONDER_WITH_LEARN=ON)");
-#endif
     }
+    wonder::harness::LearnedBundle b = wonder::harness::load_bundle(path);
+    const auto it = b.metadata.find("fingerprint");
+    if (it == b.metadata.end()) {
+        std::cerr << "wonder: warning: " << path.string()
+                  << " records no simulator configuration\n";
+    } else {
+        const auto diff = wonder::harness::fingerprint_differences(it->second, fingerprint);
+        if (!diff.empty()) {
+            std::cerr << "wonder: warning: " << path.string()
+                      << " was trained under another simulator configuration:";
+            for (const auto& d : diff) {
+                std::cerr << "\n  " << d;
+            }
+            std::cerr << "\n";
+        }
+    }
+    return b;
+}
+#endif
+
+//! The built-in methods, and the learned ones whose model files are found (EpisodeOptions).
+inline MethodRegistry method_registry(const EpisodeOptions& o, double cell = 2.0) {
+    MethodRegistry registry = builtin_methods();
+#ifdef WONDER_HAVE_LEARNED
+    const std::string fingerprint = wonder::harness::simulator_fingerprint(o.env_params(), cell);
+    wonder::harness::LearnedModelFiles files;
+    files.wonder = load_learned(o.model, o.models, "wonder.wnn", fingerprint);
+    files.stage2 = load_learned(o.stage2_model, o.models, "wonder-stage2.wnn", fingerprint);
+    files.direct_ranking = load_learned(o.dr_model, o.models, "wonder-dr.wnn", fingerprint);
+    wonder::harness::add_learned_methods(registry, files);
+#else
+    if (!o.model.empty() || !o.stage2_model.empty() || !o.dr_model.empty()) {
+        fail(ErrorCode::invalid_argument,
+             "--model, --stage2-model, --dr-model: this build has no learned methods "
+             "(configure with WONDER_WITH_NN=ON)");
+    }
+#endif
     return registry;
+}
+
+//! The method `wonder run` runs without --method: the learned WONDER when its weights are
+//! there, else WONDER (oracle).
+inline std::string default_method(const MethodRegistry& registry) {
+    return registry.contains("wonder") ? "wonder" : "wonder-oracle";
 }
 
 //! Throws naming the method when the registry lacks it.

@@ -35,7 +35,7 @@ namespace dg = wonder::diagnostics;
 struct RunOptions {
     SceneOptions scene;
     EpisodeOptions episode;
-    std::string method = "wonder-oracle";
+    std::string method;  //!< empty: default_method (the learned WONDER when shipped)
     std::uint64_t seed = 0;
     std::string out = "wonder-out";
     bool json = false;
@@ -45,13 +45,17 @@ struct RunOptions {
     bool list = false;
 };
 
-int cmd_run(const RunOptions& o) {
-    const MethodRegistry registry = method_registry(o.episode);
-    if (o.list) {
+int cmd_run(const RunOptions& options) {
+    const MethodRegistry registry = method_registry(options.episode, options.scene.cell);
+    if (options.list) {
         for (const auto& e : registry.entries()) {
             std::printf("%-22s %s\n", e.name.c_str(), e.description.c_str());
         }
         return 0;
+    }
+    RunOptions o = options;
+    if (o.method.empty()) {
+        o.method = default_method(registry);
     }
     check_method(registry, o.method);
     o.episode.validate();
@@ -164,10 +168,13 @@ Command add_run_command(CLI::App& app) {
     auto* run_cmd = app.add_subcommand(
         "run",
         "one restoration episode: warm-up, then a method; table, JSON and PNG panels "
-        "(default: WONDER (oracle) on the embedded city)");
+        "(default: the learned WONDER on the embedded city)");
     run.scene.add_to(*run_cmd);
     run.episode.add_to(*run_cmd);
-    run_cmd->add_option("--method,-m", run.method, "method (see --list-methods)")
+    run_cmd
+        ->add_option("--method,-m", run.method,
+                     "method (see --list-methods); default: wonder, the learned method with "
+                     "the shipped weights (wonder-oracle when they are missing)")
         ->capture_default_str();
     run_cmd->add_option("--seed", run.seed, "episode seed (initial cluster, elections)")
         ->check(non_negative())

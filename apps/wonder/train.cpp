@@ -1,17 +1,32 @@
-// `wonder train`: stage 1 of alg:wonder_training. Episodes of a behaviour method on a split's
-// scenes give the states; at every synchronisation state the oracle's exact metric changes of
-// every UAV's candidates become training samples (training/world_model_training.hpp); the JEPA
-// world model is pretrained on them and written as a model file that `--model` loads.
+// `wonder train`: alg:wonder_training. Stage 1: labelling episodes of WONDER (oracle) on the
+// train and validation scenes give labelled situations (one sample file per scene and seed,
+// kept between runs, so an interrupted run resumes); the JEPA (or DR) world model is trained on
+// the train scenes and the epoch that ranks best on the validation scenes is kept. Stage 2: the
+// election actor by PPO in closed loop with the world model frozen. Stage 3: alternations of
+// fresh labels from the learned method's own negotiations, a world-model update, and PPO on
+// fresh rollouts.
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include <wonder/harness/fingerprint.hpp>
+#include <wonder/harness/learned_methods.hpp>
 #include <wonder/nn/jepa.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/onboard/static_map.hpp>
+#include <wonder/training/data_generation.hpp>
+#include <wonder/training/election_training.hpp>
+#include <wonder/training/sample_file.hpp>
 #include <wonder/training/world_model_training.hpp>
 
 #include "commands.hpp"
@@ -21,30 +36,38 @@
 namespace wonder_cli {
 namespace {
 
+namespace fs = std::filesystem;
+
 struct TrainOptions {
     SceneOptions scene;
     EpisodeOptions episode;
-    std::string split = "train";
-    long long scenes = 2;
-    std::string seeds = "0-1";
-    std::string behaviour = "wonder-oracle";
-    std::string variant = "jepa";  //!< jepa, or dr (no alignment loss: `w/o JEPA`)
-    long long contexts = 1;
-    long long epochs = 30;
+    long long train_scenes = 0;  //!< first N train scenes (0: all 42)
+    long long val_scenes = 0;    //!< first N validation scenes (0: all 9)
+    std::string seeds = "0";     //!< episode seeds per scene
+    std::string variant = "jepa";
+    long long epochs = 40;
     long long latent = 32;
     long long hidden = 128;
     double learning_rate = 1e-3;
-    long long batch_groups = 8;
+    long long batch_groups = 16;
+    double ranking_weight = 0.1;
+    long long ppo_updates = 10;    //!< PPO updates of stage 2, and after each alternation
+    long long ppo_episodes = 4;    //!< rollout episodes per PPO update
+    long long alternations = 2;    //!< stage 3 alternations (JEPA only)
+    long long fresh_episodes = 6;  //!< labelling episodes of the learned method per alternation
+    long long refine_epochs = 5;   //!< world-model epochs per alternation
     std::uint64_t seed = 0;
+    long long jobs = 1;
     std::string out = "wonder-train";
+    std::string export_dir;  //!< write the feature matrices for analysis, then stop
     bool json = false;
     bool quiet = false;
 };
 
 //! The loss curve as a PNG: one line per objective term and the total.
-Image loss_figure(const std::vector<wonder::nn::JepaLoss>& curve) {
+Image loss_figure(const std::vector<wonder::nn::JepaLoss>& curve, const std::string& title) {
     Image img(760, 460);
-    img.draw_text(20, 12, "JEPA world model: training objective per epoch", colours::black, 2);
+    img.draw_text(20, 12, title, colours::black, 2);
     if (curve.empty()) {
         return img;
     }
@@ -85,175 +108,543 @@ Image loss_figure(const std::vector<wonder::nn::JepaLoss>& curve) {
     return img;
 }
 
+//! One labelling episode to run or reuse.
+struct Item {
+    std::string split;
+    std::uint64_t scene_seed = 0;
+    std::uint64_t episode_seed = 0;
+    fs::path file;
+};
+
+//! Generates the sample files that are missing, `jobs` episodes at a time; every item is
+//! independent and written to its own file, so the result does not depend on `jobs`.
+void generate_missing(const std::vector<Item>& items,
+                      const TrainOptions& o,
+                      const std::string& fingerprint,
+                      Progress& progress) {
+    std::vector<const Item*> todo;
+    for (const Item& item : items) {
+        if (!fs::exists(item.file)) {
+            todo.push_back(&item);
+        }
+    }
+    const std::size_t jobs = std::max<std::size_t>(
+        1, std::min<std::size_t>(EpisodeOptions::count(o.jobs, "--jobs", 1, 64), todo.size()));
+    std::atomic<std::size_t> next{0};
+    std::atomic<std::size_t> done{0};
+    std::mutex io;
+    std::exception_ptr failure;
+    const auto work = [&] {
+        for (;;) {
+            const std::size_t k = next.fetch_add(1);
+            if (k >= todo.size()) {
+                return;
+            }
+            const Item& item = *todo[k];
+            try {
+                SceneOptions so = o.scene;
+                so.city_seed = item.scene_seed;
+                RadioEnvironmentParams params = o.episode.env_params();
+                if (jobs > 1) {
+                    params.threads = 1;  // the jobs share the cores
+                }
+                const wonder::training::SampleSet set = wonder::training::generate_samples(
+                    make_scene(so), params, o.episode.config(item.episode_seed),
+                    o.episode.method_options(),
+                    {item.split, item.scene_seed, item.episode_seed, fingerprint});
+                wonder::training::save_samples(set, item.file);
+            } catch (...) {
+                const std::lock_guard lock(io);
+                if (!failure) {
+                    failure = std::current_exception();
+                }
+                return;
+            }
+            const std::lock_guard lock(io);
+            progress.show(++done, todo.size(),
+                          "labelled " + item.split + " scene " + std::to_string(item.scene_seed) +
+                              " seed " + std::to_string(item.episode_seed));
+        }
+    };
+    std::vector<std::thread> threads;
+    for (std::size_t t = 1; t < jobs; ++t) {
+        threads.emplace_back(work);
+    }
+    work();
+    for (auto& t : threads) {
+        t.join();
+    }
+    if (failure) {
+        std::rethrow_exception(failure);
+    }
+}
+
+//! The samples of the items' files, features computed on each scene's static map.
+wonder::training::WorldModelSamples load_samples_of(const std::vector<Item>& items,
+                                                    const std::string& split,
+                                                    const TrainOptions& o,
+                                                    const std::string& fingerprint,
+                                                    std::size_t& situations) {
+    using namespace wonder::training;
+    WorldModelSamples out;
+    situations = 0;
+    for (const Item& item : items) {
+        if (item.split != split) {
+            continue;
+        }
+        const SampleSet set = load_samples(item.file);
+        if (set.fingerprint != fingerprint) {
+            fail(ErrorCode::invalid_input, item.file.string(),
+                 " was labelled under another simulator configuration; delete it or use another "
+                 "--out");
+        }
+        SceneOptions so = o.scene;
+        so.city_seed = item.scene_seed;
+        RadioEnvironmentParams params = o.episode.env_params();
+        wonder::onboard::StaticMapParams mp;
+        mp.a2a = params.a2a;
+        mp.mobility = params.mobility;
+        const wonder::onboard::StaticMap map(make_scene(so), mp);
+        append_situations(map, set, out);
+        situations += set.situations.size();
+    }
+    return out;
+}
+
+std::vector<std::uint32_t> all_groups(const wonder::training::WorldModelSamples& s) {
+    std::vector<std::uint32_t> g(s.groups);
+    std::iota(g.begin(), g.end(), 0U);
+    return g;
+}
+
+//! Stage 1's training loop: `epochs` passes, the epoch with the best validation recall@3 kept.
+struct WorldFit {
+    wonder::nn::JepaWorldModel model;
+    std::vector<wonder::nn::JepaLoss> curve;
+    std::vector<wonder::training::WorldModelQuality> quality;
+    std::size_t best_epoch = 0;
+    double seconds = 0.0;
+};
+
+WorldFit fit_world(wonder::nn::JepaWorldModel model,
+                   const wonder::training::WorldModelSamples& train,
+                   const wonder::training::WorldModelSamples& val,
+                   const TrainOptions& o,
+                   std::size_t epochs,
+                   std::uint64_t stream,
+                   Progress& progress,
+                   const std::string& label) {
+    using namespace wonder::training;
+    WorldModelTrainParams params;
+    params.epochs = epochs;
+    params.groups_per_batch = EpisodeOptions::count(o.batch_groups, "--batch-groups", 1, 1 << 20);
+    params.adam.learning_rate = o.learning_rate;
+    params.seed = wonder::derive_seed(o.seed, stream);
+    params.loss.ranking_weight = o.ranking_weight;
+    if (o.variant == "dr") {
+        params.loss.alignment_weight = 0.0;
+    }
+    const auto& w = wonder::physics::MetricParams{}.weights;
+    const std::vector<double> weights(w.begin(), w.end());
+    const std::vector<std::uint32_t> val_groups = all_groups(val);
+    WorldFit fit{model, {}, {}, 0, 0.0};
+    double best_recall = -1.0;
+    const double start = progress.seconds();
+    (void)train_world_model(
+        model, train, params, [&](std::size_t epoch, const wonder::nn::JepaLoss& l) {
+            fit.curve.push_back(l);
+            fit.quality.push_back(world_model_quality(model, val, val_groups, weights));
+            const WorldModelQuality& q = fit.quality.back();
+            if (q.recall[2] > best_recall) {
+                best_recall = q.recall[2];
+                fit.model = model;
+                fit.best_epoch = epoch;
+            }
+            char tail[200];
+            std::snprintf(
+                tail, sizeof tail, "%s epoch %zu loss %.4f | val recall@3 %.3f MAE %.2e rho %.3f",
+                label.c_str(), epoch + 1, l.total(), q.recall[2], q.score_mae, q.spearman_pooled);
+            progress.show(epoch + 1, epochs, tail);
+        });
+    progress.finish();
+    fit.seconds = progress.seconds() - start;
+    return fit;
+}
+
+void write_world_curve(const WorldFit& fit,
+                       const fs::path& csv_path,
+                       const fs::path& png_path,
+                       const std::string& title) {
+    std::string csv =
+        "epoch,total,reconstruction,target_reconstruction,alignment,coherence,ranking,"
+        "val_recall1,val_recall3,val_recall5,val_score_mae,val_spearman_pooled,"
+        "val_spearman_within\n";
+    for (std::size_t i = 0; i < fit.curve.size(); ++i) {
+        const auto& l = fit.curve[i];
+        const auto& q = fit.quality[i];
+        csv += std::to_string(i + 1) + "," + fmt("%.6f", l.total()) + "," +
+               fmt("%.6f", l.reconstruction) + "," + fmt("%.6f", l.target_reconstruction) + "," +
+               fmt("%.6f", l.alignment) + "," + fmt("%.6f", l.coherence) + "," +
+               fmt("%.6f", l.ranking) + "," + fmt("%.4f", q.recall[0]) + "," +
+               fmt("%.4f", q.recall[2]) + "," + fmt("%.4f", q.recall[4]) + "," +
+               fmt("%.6g", q.score_mae) + "," + fmt("%.4f", q.spearman_pooled) + "," +
+               fmt("%.4f", q.spearman_within) + "\n";
+    }
+    write_text(csv_path, csv);
+    loss_figure(fit.curve, title).write_png(png_path);
+}
+
+Json quality_json(const wonder::training::WorldModelQuality& q) {
+    return {{"situations", q.situations},
+            {"samples", q.samples},
+            {"recall", q.recall},
+            {"score_mae", q.score_mae},
+            {"true_score_mean_abs", q.true_score_mean_abs},
+            {"spearman_pooled", q.spearman_pooled},
+            {"spearman_within", q.spearman_within}};
+}
+
+//! The PPO curve (one row per update) as a PNG: mean negotiation return and mean final J.
+Image election_figure(const std::vector<std::array<double, 3>>& rows, const std::string& title) {
+    Image img(760, 460);
+    img.draw_text(20, 12, title, colours::black, 2);
+    if (rows.size() < 2) {
+        return img;
+    }
+    double lo = 1e300;
+    double hi = -1e300;
+    for (const auto& r : rows) {
+        lo = std::min(lo, r[1]);
+        hi = std::max(hi, r[1]);
+    }
+    const auto [y0, y1] = padded(lo, hi);
+    const double l = 90, t = 60, w = 620, h = 320;
+    const double n = static_cast<double>(rows.size() - 1);
+    draw_axes(img, l, t, w, h, 0, n, y0, y1, "PPO update", "mean return of a negotiation (J)",
+              static_cast<int>(std::min(10.0, n)), 5, "%.0f", "%.4f");
+    for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+        const auto X = [&](double v) {
+            return l + w * v / n;
+        };
+        const auto Y = [&](double v) {
+            return t + h - h * (v - y0) / (y1 - y0);
+        };
+        img.draw_line(X(static_cast<double>(i)), Y(rows[i][1]), X(static_cast<double>(i + 1)),
+                      Y(rows[i + 1][1]), rows[i][2] > 0.5 ? colours::red : colours::blue, 2.0);
+    }
+    img.draw_text(l + 10, t + h + 36, "blue: stage 2, red: stage 3 (after each world-model update)",
+                  colours::dark_grey);
+    return img;
+}
+
+//! PPO for `iterations` updates of `episodes` rollout episodes each on the train scenes; rows of
+//! (update, mean return, stage) are appended to `curve`.
+void train_election(const wonder::nn::JepaWorldModel& world,
+                    wonder::nn::ElectionActor& actor,
+                    wonder::training::ElectionOptimiser& optimiser,
+                    const std::vector<std::uint64_t>& scenes,
+                    const TrainOptions& o,
+                    std::size_t iterations,
+                    std::size_t episodes,
+                    std::uint64_t stream,
+                    double stage,
+                    std::vector<std::array<double, 3>>& curve,
+                    Json& log,
+                    Progress& progress) {
+    using namespace wonder::training;
+    ElectionTrainParams params;
+    params.seed = wonder::derive_seed(o.seed, stream);
+    wonder::onboard::PlannerOptions options;
+    options.negotiation = o.episode.method_options().negotiation;
+    for (std::size_t it = 0; it < iterations; ++it) {
+        ElectionRollouts rollouts;
+        double final_j = 0.0;
+        for (std::size_t e = 0; e < episodes; ++e) {
+            const std::size_t k = (it * episodes + e) % scenes.size();
+            SceneOptions so = o.scene;
+            so.city_seed = scenes[k];
+            RadioEnvironment env(make_scene(so), o.episode.env_params());
+            ElectionRolloutMethod method(world, actor, options, rollouts);
+            const auto result = run_episode(
+                env, method, o.episode.config(wonder::derive_seed(o.seed, stream, it, e)),
+                "rollout");
+            final_j += result.final_state().metrics.score;
+            char tail[160];
+            std::snprintf(tail, sizeof tail, "stage %.0f PPO update %zu/%zu, rollout %zu/%zu",
+                          stage, it + 1, iterations, e + 1, episodes);
+            progress.show(it * episodes + e, iterations * episodes, tail);
+        }
+        const ElectionUpdate u = update_election(actor, optimiser, rollouts, params, it);
+        final_j /= static_cast<double>(episodes);
+        curve.push_back({static_cast<double>(curve.size()), u.mean_return, stage - 2.0});
+        log.push_back({{"stage", stage},
+                       {"update", it + 1},
+                       {"negotiations", u.negotiations},
+                       {"samples", u.samples},
+                       {"mean_return", u.mean_return},
+                       {"mean_round_reward", u.mean_reward},
+                       {"end_share", u.end_share},
+                       {"final_J", final_j},
+                       {"policy_loss", u.loss.policy},
+                       {"value_loss", u.loss.value},
+                       {"entropy_term", u.loss.entropy},
+                       {"clipped_fraction", u.loss.clipped_fraction}});
+    }
+    progress.finish();
+}
+
 int cmd_train(const TrainOptions& o) {
-    namespace fs = std::filesystem;
-    using namespace wonder::onboard;
     using namespace wonder::training;
     o.episode.validate();
+    o.scene.validate();
+    if (!o.scene.file.empty()) {
+        fail(ErrorCode::invalid_argument,
+             "--scene: training runs on the generated train and validation cities");
+    }
     if (o.variant != "jepa" && o.variant != "dr") {
         fail(ErrorCode::invalid_argument, "--variant must be jepa or dr (got '", o.variant, "')");
     }
-    const MethodRegistry registry = method_registry(o.episode);
-    check_method(registry, o.behaviour);
-    const auto scene_count = EpisodeOptions::count(o.scenes, "--scenes", 0, 1000);
-    const auto contexts = EpisodeOptions::count(o.contexts, "--contexts", 0, 64);
+    const auto train_count = EpisodeOptions::count(o.train_scenes, "--train-scenes", 0, 1000);
+    const auto val_count = EpisodeOptions::count(o.val_scenes, "--val-scenes", 0, 1000);
     const auto epochs = EpisodeOptions::count(o.epochs, "--epochs", 1, 100000);
     const auto latent = EpisodeOptions::count(o.latent, "--latent", 1, 4096);
     const auto hidden = EpisodeOptions::count(o.hidden, "--hidden", 1, 65536);
-    const auto batch_groups = EpisodeOptions::count(o.batch_groups, "--batch-groups", 1, 1 << 20);
+    (void)EpisodeOptions::count(o.batch_groups, "--batch-groups", 1, 1 << 20);
+    const auto ppo_updates = EpisodeOptions::count(o.ppo_updates, "--ppo-updates", 0, 100000);
+    const auto ppo_episodes = EpisodeOptions::count(o.ppo_episodes, "--ppo-episodes", 1, 100000);
+    const auto alternations = EpisodeOptions::count(o.alternations, "--alternations", 0, 1000);
+    const auto fresh_episodes =
+        EpisodeOptions::count(o.fresh_episodes, "--fresh-episodes", 1, 100000);
+    const auto refine_epochs = EpisodeOptions::count(o.refine_epochs, "--refine-epochs", 1, 100000);
     if (!(o.learning_rate > 0.0) || !std::isfinite(o.learning_rate)) {
         fail(ErrorCode::invalid_argument, "--lr must be a positive number (got ", o.learning_rate,
              ")");
     }
-    std::vector<std::uint64_t> scene_seeds;
-    if (o.scene.file.empty()) {
-        scene_seeds = split_scene_seeds(o.split, scene_count);
-    } else {
-        o.scene.validate();
-        scene_seeds = {0};
+    if (!(o.ranking_weight >= 0.0) || !std::isfinite(o.ranking_weight)) {
+        fail(ErrorCode::invalid_argument, "--ranking-weight must be >= 0 (got ", o.ranking_weight,
+             ")");
     }
     const auto seeds = parse_seed_list(o.seeds);
+    const std::string fingerprint =
+        wonder::harness::simulator_fingerprint(o.episode.env_params(), o.scene.cell);
+    const bool dr = o.variant == "dr";
+    const std::string tag = dr ? "-dr" : "";
     make_dir(o.out);
+    make_dir(fs::path(o.out) / "samples");
     Progress progress(!o.quiet);
+    Json summary{{"variant", o.variant}, {"fingerprint", fingerprint}, {"seed", o.seed}};
 
-    // 1. Samples at the synchronisation states of the behaviour's episodes.
-    WorldModelSamples samples;
-    const std::size_t episodes = scene_seeds.size() * seeds.size();
-    std::size_t done = 0;
-    for (const auto scene_seed : scene_seeds) {
-        SceneOptions so = o.scene;
-        so.city_seed = scene_seed;
-        RadioEnvironment env(make_scene(so), o.episode.env_params());
-        for (const auto seed : seeds) {
-            std::size_t state = 0;
-            (void)run_episode(
-                env, registry, o.behaviour, o.episode.config(seed), o.episode.method_options(),
-                [&](const StepRecord& s, std::size_t) {
-                    progress.show(done, episodes,
-                                  "collecting " + env.scene().name + " seed " +
-                                      std::to_string(seed) + " t=" + std::to_string(s.step));
-                    if (s.sync) {
-                        collect_world_model_samples(
-                            env, contexts, wonder::derive_seed(o.seed, scene_seed, seed, state++),
-                            samples);
-                    }
-                });
-            ++done;
-        }
-    }
-    progress.finish();
-    if (samples.size() == 0) {
-        fail(ErrorCode::invalid_argument,
-             "no training samples: the episodes have no synchronisation state (check --steps)");
-    }
-
-    // 2. Every fifth group is held out for validation.
-    std::vector<std::uint32_t> train_groups;
-    std::vector<std::uint32_t> valid_groups;
-    for (std::uint32_t g = 0; g < samples.groups; ++g) {
-        (g % 5 == 4 ? valid_groups : train_groups).push_back(g);
-    }
-    WorldModelSamples train_set;
-    {
-        // Re-pack the training groups with consecutive ids (the loop shuffles ids 0..groups-1).
-        std::vector<std::uint32_t> id(samples.groups, 0);
-        for (std::uint32_t i = 0; i < train_groups.size(); ++i) {
-            id[train_groups[i]] = i;
-        }
-        for (std::size_t s = 0; s < samples.size(); ++s) {
-            if (samples.group[s] % 5 == 4) {
-                continue;
+    // ---- Stage 1 data: one labelling episode per (split, scene, seed), resumable ----------
+    std::vector<Item> items;
+    for (const auto& [split, count] :
+         {std::pair<std::string, std::size_t>{"train", train_count},
+          std::pair<std::string, std::size_t>{"validation", val_count}}) {
+        for (const auto scene_seed : split_scene_seeds(split, count)) {
+            for (const auto seed : seeds) {
+                items.push_back({split, scene_seed, seed,
+                                 fs::path(o.out) / "samples" /
+                                     (split + "-" + std::to_string(scene_seed) + "-" +
+                                      std::to_string(seed) + ".wsd")});
             }
-            train_set.features.insert(
-                train_set.features.end(),
-                samples.features.begin() + static_cast<std::ptrdiff_t>(s * deployment_input_size),
-                samples.features.begin() +
-                    static_cast<std::ptrdiff_t>((s + 1) * deployment_input_size));
-            train_set.delta_mu.insert(
-                train_set.delta_mu.end(),
-                samples.delta_mu.begin() + static_cast<std::ptrdiff_t>(s * metric_count),
-                samples.delta_mu.begin() + static_cast<std::ptrdiff_t>((s + 1) * metric_count));
-            train_set.endpoints.push_back(samples.endpoints[2 * s]);
-            train_set.endpoints.push_back(samples.endpoints[2 * s + 1]);
-            train_set.group.push_back(id[samples.group[s]]);
         }
-        train_set.groups = static_cast<std::uint32_t>(train_groups.size());
     }
-
-    // 3. Pretraining.
-    wonder::nn::JepaWorldModel model(wonder::nn::JepaShape{.feature_dim = deployment_input_size,
-                                                           .metric_dim = metric_count,
-                                                           .latent_dim = latent,
-                                                           .hidden = hidden},
-                                     wonder::derive_seed(o.seed, 0x4A45ULL));
-    const MetricParams mp;
-    const std::vector<double> weights(mp.weights.begin(), mp.weights.end());
-    const double recall_before = top_k_recall(
-        model, samples, valid_groups.empty() ? train_groups : valid_groups, 3, weights);
-    WorldModelTrainParams tp;
-    tp.epochs = epochs;
-    tp.groups_per_batch = batch_groups;
-    tp.adam.learning_rate = o.learning_rate;
-    tp.seed = o.seed;
-    if (o.variant == "dr") {
-        tp.loss.alignment_weight = 0.0;
-    }
-    std::vector<wonder::nn::JepaLoss> curve;
-    (void)train_world_model(
-        model, train_set, tp, [&](std::size_t epoch, const wonder::nn::JepaLoss& l) {
-            curve.push_back(l);
-            progress.show(epoch + 1, epochs,
-                          "epoch " + std::to_string(epoch + 1) + " loss " + fmt("%.4f", l.total()));
-        });
+    progress.show(0, items.size(), "labelling episodes");
+    generate_missing(items, o, fingerprint, progress);
     progress.finish();
-    const std::vector<std::uint32_t>& check = valid_groups.empty() ? train_groups : valid_groups;
-    const double recall_after = top_k_recall(model, samples, check, 3, weights);
-    const double recall_train = top_k_recall(model, samples, train_groups, 3, weights);
-
-    // 4. Outputs.
-    const fs::path model_path = fs::path(o.out) / "model.wnn";
-    wonder::nn::save_models(model_path, model.named_networks());
-    std::string csv =
-        "epoch,total,reconstruction,target_reconstruction,alignment,coherence,ranking\n";
-    for (std::size_t e = 0; e < curve.size(); ++e) {
-        const auto& l = curve[e];
-        csv += std::to_string(e + 1) + "," + fmt("%.6g", l.total()) + "," +
-               fmt("%.6g", l.reconstruction) + "," + fmt("%.6g", l.target_reconstruction) + "," +
-               fmt("%.6g", l.alignment) + "," + fmt("%.6g", l.coherence) + "," +
-               fmt("%.6g", l.ranking) + "\n";
+    const double data_seconds = progress.seconds();
+    std::size_t train_situations = 0;
+    std::size_t val_situations = 0;
+    WorldModelSamples train = load_samples_of(items, "train", o, fingerprint, train_situations);
+    const WorldModelSamples val =
+        load_samples_of(items, "validation", o, fingerprint, val_situations);
+    if (train.size() == 0 || val.size() == 0) {
+        fail(ErrorCode::invalid_input, "no training or validation samples (", train.size(), ", ",
+             val.size(), ")");
     }
-    write_text(fs::path(o.out) / "curve.csv", csv);
-    loss_figure(curve).write_png(fs::path(o.out) / "curve.png");
-    const Json summary{{"variant", o.variant},
-                       {"episodes", episodes},
-                       {"samples", samples.size()},
-                       {"groups", samples.groups},
-                       {"train_groups", train_groups.size()},
-                       {"validation_groups", valid_groups.size()},
-                       {"epochs", epochs},
-                       {"final_loss", curve.back().total()},
-                       {"recall_at_3_validation_before", recall_before},
-                       {"recall_at_3_validation", recall_after},
-                       {"recall_at_3_train", recall_train},
-                       {"model", model_path.string()}};
-    write_text(fs::path(o.out) / "summary.json", summary.dump(2) + "\n");
+    const double features_seconds = progress.seconds() - data_seconds;
+    summary["data"] = {{"train_scenes", train_count == 0 ? 42 : train_count},
+                       {"validation_scenes", val_count == 0 ? 9 : val_count},
+                       {"episode_seeds", o.seeds},
+                       {"train_situations", train_situations},
+                       {"validation_situations", val_situations},
+                       {"train_samples", train.size()},
+                       {"validation_samples", val.size()},
+                       {"labelling_seconds", data_seconds},
+                       {"feature_seconds", features_seconds}};
+    if (!o.export_dir.empty()) {
+        // Raw little-endian arrays for analysis outside wonder: f32 features (rows of
+        // deployment_input_size), f32 labels (rows of 7, units of delta_unit), u32 group ids.
+        make_dir(o.export_dir);
+        const auto dump = [&](const WorldModelSamples& s, const std::string& split) {
+            const auto put = [&](const std::string& name, const void* data, std::size_t bytes) {
+                std::ofstream f(fs::path(o.export_dir) / (split + "-" + name), std::ios::binary);
+                f.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
+            };
+            put("features.f32", s.features.data(), s.features.size() * sizeof(float));
+            put("labels.f32", s.delta_mu.data(), s.delta_mu.size() * sizeof(float));
+            put("groups.u32", s.group.data(), s.group.size() * sizeof(std::uint32_t));
+        };
+        dump(train, "train");
+        dump(val, "validation");
+        std::printf("exported %zu train and %zu validation samples of %zu features to %s\n",
+                    train.size(), val.size(), wonder::onboard::deployment_input_size,
+                    o.export_dir.c_str());
+        return 0;
+    }
+
+    // ---- Stage 1: the world model ---------------------------------------------------------
+    const fs::path world_path = fs::path(o.out) / ("world" + tag + ".wnn");
+    wonder::nn::ModelMetadata meta{{"fingerprint", fingerprint},
+                                   {"variant", o.variant},
+                                   {"seed", std::to_string(o.seed)},
+                                   {"train scenes", std::to_string(train_count)},
+                                   {"validation scenes", std::to_string(val_count)},
+                                   {"episode seeds", o.seeds}};
+    wonder::nn::JepaWorldModel world;
+    if (fs::exists(world_path)) {  // resume: stage 1 finished in an earlier run
+        world = *wonder::harness::load_bundle(world_path).world;
+        std::printf("stage 1: reusing %s\n", world_path.string().c_str());
+    } else {
+        wonder::nn::JepaShape shape;
+        shape.feature_dim = wonder::onboard::deployment_input_size;
+        shape.metric_dim = wonder::physics::metric_count;
+        shape.latent_dim = latent;
+        shape.hidden = hidden;
+        WorldFit fit = fit_world(wonder::nn::JepaWorldModel(shape, wonder::derive_seed(o.seed, 11)),
+                                 train, val, o, epochs, 12, progress, "stage 1");
+        world = fit.model;
+        write_world_curve(fit, fs::path(o.out) / ("world" + tag + "-curve.csv"),
+                          fs::path(o.out) / ("world" + tag + "-curve.png"),
+                          std::string(dr ? "DR" : "JEPA") +
+                              " world model, stage 1: training objective per epoch");
+        auto m = meta;
+        m["stage"] = "1";
+        m["epoch"] = std::to_string(fit.best_epoch + 1);
+        wonder::harness::save_bundle(world_path, world, nullptr, m);
+        summary["stage1"] = {{"best_epoch", fit.best_epoch + 1},
+                             {"seconds", fit.seconds},
+                             {"validation", quality_json(fit.quality[fit.best_epoch])}};
+    }
+    const auto& w = wonder::physics::MetricParams{}.weights;
+    const std::vector<double> weights(w.begin(), w.end());
+    summary["stage1_validation"] =
+        quality_json(world_model_quality(world, val, all_groups(val), weights));
+    if (ppo_updates == 0) {
+        write_text(fs::path(o.out) / ("summary" + tag + ".json"), summary.dump(2) + "\n");
+        std::printf("wrote %s (stage 1 only)\n", world_path.string().c_str());
+        return 0;
+    }
+
+    // ---- Stage 2: the election, world model frozen ----------------------------------------
+    const std::vector<std::uint64_t> train_scenes = split_scene_seeds("train", train_count);
+    wonder::nn::ElectionActor actor(latent, election_state_dim, 64,
+                                    wonder::derive_seed(o.seed, 21));
+    ElectionOptimiser optimiser(actor, ElectionTrainParams{}.adam);
+    std::vector<std::array<double, 3>> ppo_curve;
+    Json ppo_log = Json::array();
+    const double stage2_start = progress.seconds();
+    train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
+                   ppo_curve, ppo_log, progress);
+    {
+        auto m = meta;
+        m["stage"] = "2";
+        m["ppo updates"] = std::to_string(ppo_updates);
+        wonder::harness::save_bundle(fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn"),
+                                     world, &actor, m);
+    }
+    summary["stage2_seconds"] = progress.seconds() - stage2_start;
+
+    // ---- Stage 3: alternating refinement (JEPA only) --------------------------------------
+    const double stage3_start = progress.seconds();
+    Json alternation_log = Json::array();
+    for (std::size_t a = 0; a < (dr ? 0 : alternations); ++a) {
+        // Fresh labels from the current method's own negotiations.
+        std::size_t fresh = 0;
+        wonder::onboard::PlannerOptions options;
+        options.negotiation = o.episode.method_options().negotiation;
+        for (std::size_t e = 0; e < fresh_episodes; ++e) {
+            const std::uint64_t scene =
+                train_scenes[(a * fresh_episodes + e) % train_scenes.size()];
+            const fs::path file = fs::path(o.out) / "samples" /
+                                  ("fresh" + std::to_string(a) + "-" + std::to_string(scene) + "-" +
+                                   std::to_string(e) + ".wsd");
+            SampleSet set;
+            if (fs::exists(file)) {
+                set = load_samples(file);
+            } else {
+                SceneOptions so = o.scene;
+                so.city_seed = scene;
+                set = generate_fresh_samples(
+                    make_scene(so), o.episode.env_params(),
+                    o.episode.config(wonder::derive_seed(o.seed, 31, a, e)), options, world,
+                    wonder::nn::LearnedElection{&actor, false},
+                    {"train", scene, wonder::derive_seed(o.seed, 31, a, e), fingerprint}, "wonder");
+                save_samples(set, file);
+            }
+            SceneOptions so = o.scene;
+            so.city_seed = scene;
+            RadioEnvironmentParams params = o.episode.env_params();
+            wonder::onboard::StaticMapParams mp;
+            mp.a2a = params.a2a;
+            mp.mobility = params.mobility;
+            const wonder::onboard::StaticMap map(make_scene(so), mp);
+            append_situations(map, set, train);
+            fresh += set.situations.size();
+            progress.show(e + 1, fresh_episodes,
+                          "stage 3 alternation " + std::to_string(a + 1) + ": fresh labels");
+        }
+        progress.finish();
+        // Update the world model (election frozen), then discard the rollouts gathered under
+        // the old one: PPO continues on fresh rollouts only.
+        WorldFit fit =
+            fit_world(world, train, val, o, refine_epochs, 40 + a, progress, "stage 3 world model");
+        world = fit.model;
+        train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 50 + a,
+                       3.0, ppo_curve, ppo_log, progress);
+        alternation_log.push_back({{"alternation", a + 1},
+                                   {"fresh_situations", fresh},
+                                   {"validation", quality_json(fit.quality[fit.best_epoch])}});
+    }
+    summary["stage3"] = {{"alternations", dr ? 0 : alternations},
+                         {"seconds", progress.seconds() - stage3_start},
+                         {"log", alternation_log}};
+    summary["ppo"] = ppo_log;
+    std::string csv = "update,stage,mean_return,final_J,end_share,policy_loss,value_loss\n";
+    for (const auto& r : ppo_log) {
+        csv += std::to_string(r["update"].get<std::size_t>()) + "," +
+               fmt("%.0f", r["stage"].get<double>()) + "," +
+               fmt("%.6g", r["mean_return"].get<double>()) + "," +
+               fmt("%.6f", r["final_J"].get<double>()) + "," +
+               fmt("%.4f", r["end_share"].get<double>()) + "," +
+               fmt("%.6g", r["policy_loss"].get<double>()) + "," +
+               fmt("%.6g", r["value_loss"].get<double>()) + "\n";
+    }
+    write_text(fs::path(o.out) / ("election" + tag + "-curve.csv"), csv);
+    election_figure(ppo_curve, "Election policy (PPO): training curve")
+        .write_png(fs::path(o.out) / ("election" + tag + "-curve.png"));
+    if (!dr) {
+        auto m = meta;
+        m["stage"] = "3";
+        m["alternations"] = std::to_string(alternations);
+        wonder::harness::save_bundle(fs::path(o.out) / "wonder.wnn", world, &actor, m);
+    }
+    summary["final_validation"] =
+        quality_json(world_model_quality(world, val, all_groups(val), weights));
+    summary["seconds"] = progress.seconds();
+    write_text(fs::path(o.out) / ("summary" + tag + ".json"), summary.dump(2) + "\n");
     if (o.json) {
         std::cout << summary.dump(2) << "\n";
-    } else {
-        std::cout << "trained the JEPA world model on " << samples.size() << " samples ("
-                  << samples.groups << " groups, " << episodes << " episodes of " << o.behaviour
-                  << ")\n"
-                  << "objective " << fmt("%.4f", curve.front().total()) << " -> "
-                  << fmt("%.4f", curve.back().total()) << " over " << epochs << " epochs\n"
-                  << "recall@3 of the oracle's best candidate: validation "
-                  << fmt("%.3f", recall_before) << " (untrained) -> " << fmt("%.3f", recall_after)
-                  << ", training " << fmt("%.3f", recall_train) << "\n"
-                  << "wrote " << model_path.string() << ", curve.csv, curve.png, summary.json\n"
-                  << "use it: wonder run "
-                  << (o.variant == "dr" ? "--method wonder-dr --dr-model "
-                                        : "--method wonder-jepa --model ")
-                  << model_path.string() << "\n";
+        return 0;
     }
+    const Json& q = summary["final_validation"];
+    std::printf(
+        "%s: %zu train situations on %zu scenes; validation per-UAV recall@3 %.3f, "
+        "|error of the J change| %.2e, Spearman %.3f; %.0f s in all\n",
+        o.variant.c_str(), train_situations, train_count == 0 ? std::size_t{42} : train_count,
+        q["recall"][2].get<double>(), q["score_mae"].get<double>(),
+        q["spearman_pooled"].get<double>(), summary["seconds"].get<double>());
+    std::printf("wrote %s/%s\n", o.out.c_str(),
+                dr ? "wonder-dr.wnn" : "wonder.wnn, wonder-stage2.wnn");
     return 0;
 }
 
@@ -262,44 +653,56 @@ int cmd_train(const TrainOptions& o) {
 Command add_train_command(CLI::App& app) {
     auto options = std::make_shared<TrainOptions>();
     TrainOptions& train = *options;
-    auto* train_cmd = app.add_subcommand(
+    auto* cmd = app.add_subcommand(
         "train",
-        "pretrain the JEPA world model (alg:wonder_training stage 1) on the oracle's metric "
-        "changes at the synchronisation states of a behaviour's episodes; writes a model file");
-    train.scene.add_to(*train_cmd);
-    train.episode.add_to(*train_cmd);
-    train_cmd->add_option("--split", train.split, "train, validation or test")
+        "alg:wonder_training: stage 1 labels WONDER (oracle) negotiations on the train and "
+        "validation scenes and trains the JEPA (or DR) world model; stage 2 trains the election "
+        "with PPO in closed loop; stage 3 alternates fresh labels, world-model updates and PPO. "
+        "Writes <out>/wonder.wnn, wonder-stage2.wnn (or wonder-dr.wnn); resumes from <out>");
+    train.scene.add_to(*cmd);
+    train.episode.add_to(*cmd);
+    cmd->add_option("--train-scenes", train.train_scenes, "first N train scenes (0: all 42)")
         ->capture_default_str();
-    train_cmd->add_option("--scenes", train.scenes, "first N scenes of the split (0: all)")
+    cmd->add_option("--val-scenes", train.val_scenes, "first N validation scenes (0: all 9)")
         ->capture_default_str();
-    train_cmd->add_option("--seeds", train.seeds, "episode seeds")->capture_default_str();
-    train_cmd->add_option("--behaviour", train.behaviour, "method whose episodes give the states")
+    cmd->add_option("--seeds", train.seeds, "episode seeds labelled per scene")
         ->capture_default_str();
-    train_cmd
-        ->add_option("--variant", train.variant,
-                     "jepa, or dr (w/o JEPA: no alignment loss; load with --dr-model)")
+    cmd->add_option("--variant", train.variant,
+                    "jepa, or dr (w/o JEPA: no alignment loss; writes world-dr.wnn)")
         ->capture_default_str();
-    train_cmd
-        ->add_option("--contexts", train.contexts,
-                     "random committed contexts per UAV and state, besides the empty one")
+    cmd->add_option("--epochs", train.epochs, "passes over the samples")->capture_default_str();
+    cmd->add_option("--latent", train.latent, "latent dimension of z")->capture_default_str();
+    cmd->add_option("--hidden", train.hidden, "hidden width of the four networks")
         ->capture_default_str();
-    train_cmd->add_option("--epochs", train.epochs, "passes over the samples")
+    cmd->add_option("--lr", train.learning_rate, "Adam learning rate")->capture_default_str();
+    cmd->add_option("--batch-groups", train.batch_groups, "situations per mini-batch")
         ->capture_default_str();
-    train_cmd->add_option("--latent", train.latent, "latent dimension of z")->capture_default_str();
-    train_cmd->add_option("--hidden", train.hidden, "hidden width of the four networks")
+    cmd->add_option("--ranking-weight", train.ranking_weight,
+                    "weight of the auxiliary ranking loss (eq:ranking_loss)")
         ->capture_default_str();
-    train_cmd->add_option("--lr", train.learning_rate, "Adam learning rate")->capture_default_str();
-    train_cmd
-        ->add_option("--batch-groups", train.batch_groups,
-                     "(UAV, state, context) groups per mini-batch")
+    cmd->add_option("--ppo-updates", train.ppo_updates,
+                    "PPO updates of stage 2 and after each alternation (0: stage 1 only)")
         ->capture_default_str();
-    train_cmd->add_option("--seed", train.seed, "initialisation, contexts and shuffling")
+    cmd->add_option("--ppo-episodes", train.ppo_episodes, "rollout episodes per PPO update")
+        ->capture_default_str();
+    cmd->add_option("--alternations", train.alternations, "stage 3 alternations (JEPA only)")
+        ->capture_default_str();
+    cmd->add_option("--fresh-episodes", train.fresh_episodes,
+                    "labelling episodes of the learned method per alternation")
+        ->capture_default_str();
+    cmd->add_option("--refine-epochs", train.refine_epochs, "world-model epochs per alternation")
+        ->capture_default_str();
+    cmd->add_option("--seed", train.seed, "initialisation and shuffling")
         ->check(non_negative())
         ->capture_default_str();
-    train_cmd->add_option("--out,-o", train.out, "output directory")->capture_default_str();
-    train_cmd->add_flag("--json", train.json, "print the summary as JSON");
-    train_cmd->add_flag("--quiet,-q", train.quiet, "no progress bar");
-    return {train_cmd, [options] {
+    cmd->add_option("--jobs", train.jobs, "labelling episodes run at once")->capture_default_str();
+    cmd->add_option("--out,-o", train.out, "output directory (sample files are kept there)")
+        ->capture_default_str();
+    cmd->add_option("--export", train.export_dir,
+                    "write the samples as raw arrays (features, labels, groups) there and stop");
+    cmd->add_flag("--json", train.json, "print the summary as JSON");
+    cmd->add_flag("--quiet,-q", train.quiet, "no progress bar");
+    return {cmd, [options] {
                 return cmd_train(*options);
             }};
 }
