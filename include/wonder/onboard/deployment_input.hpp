@@ -48,9 +48,9 @@ inline constexpr std::size_t trajectory_input_size = 5 * swarm::action_count + 2
 inline constexpr std::size_t context_input_size = 2 + 4 * 4;
 inline constexpr std::size_t visibility_input_size = 3 * visibility_rings + 2;
 inline constexpr std::size_t link_input_size = 3;
-inline constexpr std::size_t deployment_input_size = observation_size + trajectory_input_size +
-                                                     context_input_size + visibility_input_size +
-                                                     link_input_size;
+inline constexpr std::size_t candidate_input_size =
+    trajectory_input_size + context_input_size + visibility_input_size + link_input_size;
+inline constexpr std::size_t deployment_input_size = observation_size + candidate_input_size;
 
 //! The input of every candidate of one UAV under one context: built once per (UAV, context),
 //! it holds what is shared by the candidates (the observation, the known UAVs' positions and
@@ -111,14 +111,26 @@ public:
             wonder::detail::fail(ErrorCode::invalid_argument, "deployment input of ", out.size(),
                                  " floats (need ", deployment_input_size, ")");
         }
+        std::copy(observation_.begin(), observation_.end(), out.begin());
+        write_candidate(trajectory, endpoint, out.subspan(observation_size));
+    }
+
+    //! Writes the part of x after o_i (candidate_input_size floats): what differs between
+    //! one UAV's candidates. The observation is observation().
+    void write_candidate(const swarm::Trajectory& trajectory,
+                         swarm::LatticePoint endpoint,
+                         std::span<float> out) const {
+        if (out.size() != candidate_input_size) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "candidate input of ", out.size(),
+                                 " floats (need ", candidate_input_size, ")");
+        }
         const StaticMap& map = *view_->map;
         const swarm::Lattice& lattice = map.lattice();
         std::fill(out.begin(), out.end(), 0.0F);
-        std::copy(observation_.begin(), observation_.end(), out.begin());
         const auto range = [&](double d) {
             return static_cast<float>(d / params_.range_scale);
         };
-        std::size_t at = observation_size;
+        std::size_t at = 0;
 
         // Trajectory.
         for (std::size_t t = 0; t < std::min<std::size_t>(5, trajectory.length); ++t) {

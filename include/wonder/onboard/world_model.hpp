@@ -38,6 +38,82 @@ inline constexpr double delta_unit = 0.01;
     return physics::MetricParams{}.weights;
 }
 
+//! The deployment path E_theta then P_theta in single precision, with the encoder's first layer
+//! split at the observation: W x = W_o o_i + W_c x_c, and o_i is the same for all of a UAV's
+//! candidates, so W_o o_i is computed once per UAV (o_i is 160 of the 225 inputs). The result
+//! equals the double-precision networks to single-precision rounding (tested).
+class DeploymentNetwork {
+public:
+    explicit DeploymentNetwork(const nn::JepaWorldModel& model) {
+        for (const nn::Mlp* net : {&model.encoder(), &model.predictor()}) {
+            const auto layers = net->layers();
+            for (std::size_t l = 0; l < layers.size(); ++l) {
+                layers_.push_back(
+                    {layers[l].weight.cast<float>(), layers[l].bias.cast<float>(),
+                     l + 1 == layers.size() ? net->shape().output : net->shape().hidden});
+            }
+            if (net == &model.encoder()) {
+                encoder_layers_ = layers_.size();
+            }
+        }
+        const Eigen::MatrixXf& w = layers_.front().weight;
+        observation_part_ = w.leftCols(static_cast<Eigen::Index>(observation_size));
+        candidate_part_ = w.rightCols(static_cast<Eigen::Index>(w.cols()) -
+                                      static_cast<Eigen::Index>(observation_size));
+    }
+
+    //! Latents (latent x k) and outputs of the predictor (metrics x k, in delta_unit) for one
+    //! UAV's observation and its candidates' inputs (candidate_input_size x k).
+    void run(std::span<const float> observation,
+             const Eigen::MatrixXf& candidates,
+             Eigen::MatrixXf& latent,
+             Eigen::MatrixXf& delta) const {
+        const Eigen::Map<const Eigen::VectorXf> o(observation.data(),
+                                                  static_cast<Eigen::Index>(observation.size()));
+        const Eigen::VectorXf shared = observation_part_ * o + layers_.front().bias;
+        Eigen::MatrixXf a = candidate_part_ * candidates;
+        a.colwise() += shared;
+        activate(layers_.front().activation, a);
+        if (encoder_layers_ == 1) {
+            latent = a;
+        }
+        for (std::size_t l = 1; l < layers_.size(); ++l) {
+            Eigen::MatrixXf z = layers_[l].weight * a;
+            z.colwise() += layers_[l].bias;
+            activate(layers_[l].activation, z);
+            a = std::move(z);
+            if (l + 1 == encoder_layers_) {
+                latent = a;
+            }
+        }
+        delta = std::move(a);
+    }
+
+private:
+    struct Layer {
+        Eigen::MatrixXf weight;
+        Eigen::VectorXf bias;
+        nn::Activation activation;
+    };
+    static void activate(nn::Activation act, Eigen::MatrixXf& z) {
+        switch (act) {
+            case nn::Activation::relu:
+                z = z.cwiseMax(0.0F);
+                break;
+            case nn::Activation::tanh:
+                z = z.array().tanh().matrix();
+                break;
+            case nn::Activation::identity:
+                break;
+        }
+    }
+
+    std::vector<Layer> layers_;
+    std::size_t encoder_layers_ = 0;
+    Eigen::MatrixXf observation_part_;
+    Eigen::MatrixXf candidate_part_;
+};
+
 //! A WorldModel of OnboardEnvironment backed by the deployment path of a JepaWorldModel.
 class LearnedWorldModel {
 public:
@@ -45,15 +121,7 @@ public:
         const nn::JepaWorldModel& model,
         std::array<double, physics::metric_count> weights = default_metric_weights(),
         ObservationParams params = {})
-        : model_(&model), params_(params) {
-        const nn::JepaShape& s = model.shape();
-        if (s.feature_dim != deployment_input_size || s.metric_dim != physics::metric_count) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "JEPA model takes ", s.feature_dim,
-                                 " features and predicts ", s.metric_dim,
-                                 " metrics; the on-board deployment input has ",
-                                 deployment_input_size, " features and ", physics::metric_count,
-                                 " metrics");
-        }
+        : model_(&checked_shape(model)), params_(params), network_(model) {
         weights_ = Eigen::Map<const Eigen::VectorXd>(weights.data(),
                                                      static_cast<Eigen::Index>(weights.size()));
     }
@@ -83,10 +151,49 @@ public:
         return x;
     }
 
-    //! Fills scores, latents and predicted metric changes of every candidate of view.agent.
+    //! Fills scores, latents and predicted metric changes of every candidate of view.agent
+    //! (single-precision inference, DeploymentNetwork).
     void score(const AgentView<OnboardEnvironment>& view,
                std::span<const Commit<swarm::Trajectory>> context,
                CandidateScores& out) const {
+        const std::size_t k = view.candidates.size();
+        out.reset(k, latent_dim(), physics::metric_count);
+        if (k == 0) {
+            return;
+        }
+        const UavView& uav = checked(view);
+        const DeploymentInput input(uav, context, params_);
+        candidates_.resize(static_cast<Eigen::Index>(candidate_input_size),
+                           static_cast<Eigen::Index>(k));
+        for (std::size_t c = 0; c < k; ++c) {
+            const auto d = view.candidates[c].displacement();
+            input.write_candidate(
+                view.candidates[c], {uav.point.ix + d[0], uav.point.iy + d[1]},
+                std::span<float>(candidates_.col(static_cast<Eigen::Index>(c)).data(),
+                                 candidate_input_size));
+        }
+        network_.run(input.observation(), candidates_, latent_, delta_);
+        for (std::size_t c = 0; c < k; ++c) {
+            const auto col = static_cast<Eigen::Index>(c);
+            double s = 0.0;
+            auto d = out.delta(c);
+            for (std::size_t m = 0; m < d.size(); ++m) {
+                d[m] = static_cast<float>(delta_unit * delta_(static_cast<Eigen::Index>(m), col));
+                s += weights_(static_cast<Eigen::Index>(m)) * static_cast<double>(d[m]);
+            }
+            out.score(c) = static_cast<float>(s);
+            auto latent = out.latent(c);
+            for (std::size_t j = 0; j < latent.size(); ++j) {
+                latent[j] = latent_(static_cast<Eigen::Index>(j), col);
+            }
+        }
+    }
+
+    //! score() in double precision through the networks themselves (the reference the tests
+    //! compare the single-precision path with).
+    void score_reference(const AgentView<OnboardEnvironment>& view,
+                         std::span<const Commit<swarm::Trajectory>> context,
+                         CandidateScores& out) const {
         const std::size_t k = view.candidates.size();
         out.reset(k, latent_dim(), physics::metric_count);
         if (k == 0) {
@@ -109,6 +216,17 @@ public:
     }
 
 private:
+    static const nn::JepaWorldModel& checked_shape(const nn::JepaWorldModel& model) {
+        const nn::JepaShape& s = model.shape();
+        if (s.feature_dim != deployment_input_size || s.metric_dim != physics::metric_count) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "JEPA model takes ", s.feature_dim,
+                                 " features and predicts ", s.metric_dim,
+                                 " metrics; the on-board deployment input has ",
+                                 deployment_input_size, " features and ", physics::metric_count,
+                                 " metrics");
+        }
+        return model;
+    }
     static const UavView& checked(const AgentView<OnboardEnvironment>& view) {
         if (view.observation == nullptr || view.observation->map == nullptr) {
             wonder::detail::fail(ErrorCode::invalid_argument,
@@ -119,7 +237,12 @@ private:
 
     const nn::JepaWorldModel* model_;
     ObservationParams params_;
+    DeploymentNetwork network_;
     Eigen::VectorXd weights_;
+    // Scratch of score(): kept between calls so a warm model does not allocate per UAV.
+    mutable Eigen::MatrixXf candidates_;
+    mutable Eigen::MatrixXf latent_;
+    mutable Eigen::MatrixXf delta_;
 };
 
 static_assert(WorldModel<LearnedWorldModel, OnboardEnvironment>);

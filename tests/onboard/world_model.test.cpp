@@ -1,0 +1,71 @@
+// The on-board world model: its single-precision inference with the split first layer equals the
+// double-precision networks applied to the full deployment inputs, score = w^T delta, and a model
+// of the wrong size is refused.
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <wonder/core/rng.hpp>
+#include <wonder/onboard/world_model.hpp>
+#include <wonder/swarm/radio_environment.hpp>
+
+#include "onboard/fixtures.hpp"
+
+using namespace wonder;
+using namespace wonder::onboard;
+using wonder::onboard::testing::map_of;
+using wonder::onboard::testing::onboard_at;
+using wonder::onboard::testing::random_feasible;
+using wonder::onboard::testing::small_params;
+using wonder::onboard::testing::small_scene;
+
+TEST_CASE("single-precision inference equals the double-precision networks") {
+    const std::uint64_t seed = derive_seed(74, 1);
+    CAPTURE(seed);
+    swarm::RadioEnvironment env(small_scene(3), small_params());
+    const auto map = map_of(env);
+    Rng rng(seed);
+    env.set_positions(random_feasible(env.lattice(), 5, rng));
+    const OnboardEnvironment on = onboard_at(env, *map);
+    const nn::JepaWorldModel net(
+        nn::JepaShape{.feature_dim = deployment_input_size, .latent_dim = 12, .hidden = 24}, seed);
+    const LearnedWorldModel model(net);
+    const auto w = default_metric_weights();
+    std::vector<Commit<swarm::Trajectory>> context{
+        {AgentId{1}, CandidateIndex{3}, on.candidates(AgentId{1})[3], 1, 0.0F}};
+    CandidateScores fast;
+    CandidateScores slow;
+    for (std::size_t i = 0; i < on.agent_count(); ++i) {
+        CAPTURE(i);
+        const AgentId a = agent_at(i);
+        const auto& c = on.candidates(a);
+        const auto& n = on.neighbours(a);
+        const AgentView<OnboardEnvironment> view{
+            a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
+            std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
+        model.score(view, context, fast);
+        model.score_reference(view, context, slow);
+        REQUIRE(fast.size() == c.size());
+        for (std::size_t k = 0; k < c.size(); ++k) {
+            for (std::size_t m = 0; m < physics::metric_count; ++m) {
+                CHECK(fast.delta(k)[m] == doctest::Approx(slow.delta(k)[m]).epsilon(1e-4));
+            }
+            double s = 0.0;
+            for (std::size_t m = 0; m < physics::metric_count; ++m) {
+                s += w[m] * static_cast<double>(fast.delta(k)[m]);
+            }
+            CHECK(fast.score(k) == doctest::Approx(s).epsilon(1e-6));
+            CHECK(fast.score(k) == doctest::Approx(slow.score(k)).epsilon(1e-3).scale(1e-4));
+            for (std::size_t j = 0; j < fast.latent_dim(); ++j) {
+                CHECK(fast.latent(k)[j] == doctest::Approx(slow.latent(k)[j]).epsilon(1e-4));
+            }
+        }
+    }
+}
+
+TEST_CASE("a JEPA model of the wrong size is refused by name") {
+    const nn::JepaWorldModel wrong(nn::JepaShape{.feature_dim = 10}, 1);
+    CHECK_THROWS_WITH_AS(LearnedWorldModel{wrong}, doctest::Contains("takes 10 features"), Error);
+}
