@@ -1,5 +1,7 @@
 # bench/<name>.bench.cpp -> wonder_bench_<name>. Names starting with radio_ link wonder::swarm,
-# nn_ link wonder::nn. Each program runs its naive baseline in the same binary.
+# nn_ link wonder::nn, onboard_ link wonder::training (the on-board code, the simulator it is
+# measured in, and the shapes of the trained networks). Each program runs its baseline in the
+# same binary.
 find_package(benchmark REQUIRED CONFIG)
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.bench.cpp")
 foreach(source IN LISTS bench_sources)
@@ -14,6 +16,11 @@ foreach(source IN LISTS bench_sources)
       continue()
     endif()
     target_link_libraries(${target} PRIVATE wonder::swarm)
+  elseif(name MATCHES "^onboard_")
+    if(NOT TARGET wonder::training)
+      continue()
+    endif()
+    target_link_libraries(${target} PRIVATE wonder::training)
   elseif(name MATCHES "^nn_")
     target_link_libraries(${target} PRIVATE wonder::nn)
   endif()

@@ -1,0 +1,134 @@
+// One negotiation round of the deployable WONDER with the learned models (N = 10 UAVs, 61
+// candidates each, the warm-up state of the default city), on one core, beside the same round
+// with the oracle world model (exact evaluations) in the same binary: the cost a UAV swarm pays
+// per round on board, against what an oracle would pay. Rows:
+// - LearnedRound: the full method's round (OnboardPlanner, R = 1, the learned election):
+//   world-model inputs and forward pass for every UAV, the link guard, the protocol's messages,
+//   the PPO actor's elections, the root-first fallbacks.
+// - GreedyElectionRound: the same with the deterministic election (wonder-no-election).
+// - LearnedRoundNoGuard: GreedyElectionRound without the link guard.
+// - LearnedScoring: the world model's scores of every UAV's feasible set only (the floor).
+// - OracleRound: WONDER (oracle)'s round, R = 1: the exact evaluator scores every candidate.
+// Caches (visibility, links, gain maps) are warm: an untimed run fills them first. The weights are
+// seeded, not trained: the cost depends only on the shapes, which are the shipped ones.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include <wonder/harness/deployable_method.hpp>
+#include <wonder/nn/election_actor.hpp>
+#include <wonder/nn/jepa.hpp>
+#include <wonder/onboard/planner.hpp>
+#include <wonder/onboard/world_model.hpp>
+#include <wonder/physics/city_generator.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+#include <wonder/swarm/episode.hpp>
+#include <wonder/swarm/methods.hpp>
+#include <wonder/training/election_training.hpp>
+
+namespace {
+
+using namespace wonder;
+
+//! The default city at the end of the flocking warm-up of episode seed 0, one ray thread.
+struct Fixture {
+    std::unique_ptr<swarm::RadioEnvironment> env;
+    std::unique_ptr<onboard::StaticMap> map;
+    nn::JepaWorldModel world;
+    nn::ElectionActor actor;
+
+    Fixture()
+        : world(nn::JepaShape{.feature_dim = onboard::deployment_input_size}, 1),
+          actor(world.shape().latent_dim, training::election_state_dim, 64, 2) {
+        swarm::RadioEnvironmentParams p;
+        p.threads = 1;
+        env = std::make_unique<swarm::RadioEnvironment>(physics::generate_city(0), p);
+        swarm::EpisodeConfig config;
+        const auto warm = swarm::warmup_positions(*env, config);
+        env->set_positions(warm.back());
+        map = harness::static_map_of(*env);
+    }
+};
+
+Fixture& fixture() {
+    static Fixture f;
+    return f;
+}
+
+nn::LearnedElection learned_election() {
+    return {&fixture().actor, false};
+}
+reference::GreedyPolicy greedy_election() {
+    return {};
+}
+
+template <auto MakePolicy, bool Guard>
+void BM_LearnedRound(benchmark::State& state) {
+    Fixture& f = fixture();
+    const onboard::OnboardEnvironment on = harness::onboard_view_of(*f.env, *f.map);
+    const onboard::LearnedWorldModel model(f.world);
+    onboard::PlannerOptions options;
+    options.negotiation.rounds = 1;
+    options.guard = Guard;
+    onboard::OnboardPlanner<onboard::LearnedWorldModel, decltype(MakePolicy())> planner(
+        model, MakePolicy(), options);
+    (void)planner.plan(on, 1);  // warm the caches
+    std::size_t bits = 0;
+    for (auto _ : state) {
+        const onboard::OnboardPlan plan = planner.plan(on, 1);
+        bits = plan.total_bits();
+        benchmark::DoNotOptimize(plan.plan);
+    }
+    state.counters["kbit"] = static_cast<double>(bits) / 1e3;
+    state.counters["uavs"] = static_cast<double>(on.agent_count());
+    state.counters["candidates/uav"] = static_cast<double>(on.candidates(AgentId{0}).size());
+}
+
+void BM_LearnedScoring(benchmark::State& state) {
+    Fixture& f = fixture();
+    const onboard::OnboardEnvironment on = harness::onboard_view_of(*f.env, *f.map);
+    const onboard::LearnedWorldModel model(f.world);
+    CandidateScores out;
+    for (auto _ : state) {
+        for (std::size_t i = 0; i < on.agent_count(); ++i) {
+            const AgentId a = agent_at(i);
+            const auto& c = on.candidates(a);
+            const auto& n = on.neighbours(a);
+            const AgentView<onboard::OnboardEnvironment> view{
+                a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
+                std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
+            model.score(view, {}, out);
+            benchmark::DoNotOptimize(out.scores().data());
+        }
+    }
+}
+
+void BM_OracleRound(benchmark::State& state) {
+    Fixture& f = fixture();
+    NegotiationParams params;
+    params.rounds = 1;
+    swarm::WonderOracleMethod<swarm::ConnectivityAwarePolicy> method(
+        params, swarm::ConnectivityAwarePolicy{}, true);
+    swarm::DecisionContext ctx;
+    (void)method.decide(*f.env, ctx);  // warm the gain-map cache
+    for (auto _ : state) {
+        const swarm::Decision d = method.decide(*f.env, ctx);
+        benchmark::DoNotOptimize(d.plan);
+    }
+}
+
+}  // namespace
+
+BENCHMARK(BM_LearnedRound<learned_election, true>)
+    ->Name("LearnedRound")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LearnedRound<greedy_election, true>)
+    ->Name("GreedyElectionRound")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LearnedRound<greedy_election, false>)
+    ->Name("LearnedRoundNoGuard")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LearnedScoring)->Name("LearnedScoring")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OracleRound)->Name("OracleRound")->Unit(benchmark::kMillisecond);
