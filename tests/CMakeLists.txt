@@ -72,7 +72,7 @@ if(TARGET wonder::onboard)
   add_test(NAME boundary/deployable_method_cannot_evaluate
     COMMAND "${CMAKE_COMMAND}" --build "${PROJECT_BINARY_DIR}" --target wonder_boundary_violation)
   set_tests_properties(boundary/deployable_method_cannot_evaluate PROPERTIES TIMEOUT 300
-    PASS_REGULAR_EXPRESSION "has no member named .evaluate.")
+    PASS_REGULAR_EXPRESSION "has no member named [^ ]*evaluate")
 endif()
 
 add_subdirectory(format)

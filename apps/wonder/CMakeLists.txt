@@ -59,10 +59,16 @@ if(WONDER_BUILD_TESTS)
   if(TARGET wonder::training)
     # Stage 1 end to end at a tiny size, the recall of what it wrote, then an episode of the
     # learned ablation that needs no election (the model file holds no election yet).
+    # All three stages at the smallest sizes: one PPO update of one rollout, one alternation.
     add_test(NAME cli/train_tiny COMMAND wonder_cli train --train-scenes 1 --val-scenes 1
-      --uavs 4 --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 -q --out train-tiny)
+      --uavs 4 --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 --ppo-updates 1
+      --ppo-episodes 1 --alternations 1 --fresh-episodes 1 --refine-epochs 1 --jobs 2 -q
+      --out train-tiny)
     set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model TIMEOUT 600
-      PASS_REGULAR_EXPRESSION "wrote train-tiny/world.wnn")
+      PASS_REGULAR_EXPRESSION "wrote train-tiny/wonder.wnn, wonder-stage2.wnn")
+    add_test(NAME cli/train_resumes COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
+      -DOUT=train-resume -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/train_resume.cmake")
+    set_tests_properties(cli/train_resumes PROPERTIES TIMEOUT 600)
     add_test(NAME cli/recall_tiny COMMAND wonder_cli recall --model train-tiny/world.wnn
       --models /nonexistent --splits validation --scenes 1 --states 1 --uavs 4 --warmup 5
       --steps 5 -q --out recall-tiny)

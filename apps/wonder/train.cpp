@@ -11,9 +11,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -118,6 +120,49 @@ struct Item {
 
 //! Generates the sample files that are missing, `jobs` episodes at a time; every item is
 //! independent and written to its own file, so the result does not depend on `jobs`.
+//! Runs work(k) for k = 0..count-1 on `jobs` threads (the calling one included), each k once;
+//! the first exception is rethrown after every thread has stopped. Results must be written to
+//! slot k so that the outcome does not depend on which thread ran what.
+template <class Work>
+void parallel_for(std::size_t count, std::size_t jobs, Work&& work) {
+    std::atomic<std::size_t> next{0};
+    std::mutex failure_lock;
+    std::exception_ptr failure;
+    const auto worker = [&] {
+        for (;;) {
+            const std::size_t k = next.fetch_add(1);
+            if (k >= count) {
+                return;
+            }
+            try {
+                work(k);
+            } catch (...) {
+                const std::lock_guard lock(failure_lock);
+                if (!failure) {
+                    failure = std::current_exception();
+                }
+                next = count;  // stop handing out work
+                return;
+            }
+        }
+    };
+    std::vector<std::thread> threads;
+    for (std::size_t t = 1; t < std::min(jobs, count); ++t) {
+        threads.emplace_back(worker);
+    }
+    worker();
+    for (auto& t : threads) {
+        t.join();
+    }
+    if (failure) {
+        std::rethrow_exception(failure);
+    }
+}
+
+std::size_t job_count(const TrainOptions& o) {
+    return EpisodeOptions::count(o.jobs, "--jobs", 1, 64);
+}
+
 void generate_missing(const std::vector<Item>& items,
                       const TrainOptions& o,
                       const std::string& fingerprint,
@@ -128,55 +173,26 @@ void generate_missing(const std::vector<Item>& items,
             todo.push_back(&item);
         }
     }
-    const std::size_t jobs = std::max<std::size_t>(
-        1, std::min<std::size_t>(EpisodeOptions::count(o.jobs, "--jobs", 1, 64), todo.size()));
-    std::atomic<std::size_t> next{0};
-    std::atomic<std::size_t> done{0};
+    const std::size_t jobs = job_count(o);
+    std::size_t done = 0;
     std::mutex io;
-    std::exception_ptr failure;
-    const auto work = [&] {
-        for (;;) {
-            const std::size_t k = next.fetch_add(1);
-            if (k >= todo.size()) {
-                return;
-            }
-            const Item& item = *todo[k];
-            try {
-                SceneOptions so = o.scene;
-                so.city_seed = item.scene_seed;
-                RadioEnvironmentParams params = o.episode.env_params();
-                if (jobs > 1) {
-                    params.threads = 1;  // the jobs share the cores
-                }
-                const wonder::training::SampleSet set = wonder::training::generate_samples(
-                    make_scene(so), params, o.episode.config(item.episode_seed),
-                    o.episode.method_options(),
-                    {item.split, item.scene_seed, item.episode_seed, fingerprint});
-                wonder::training::save_samples(set, item.file);
-            } catch (...) {
-                const std::lock_guard lock(io);
-                if (!failure) {
-                    failure = std::current_exception();
-                }
-                return;
-            }
-            const std::lock_guard lock(io);
-            progress.show(++done, todo.size(),
-                          "labelled " + item.split + " scene " + std::to_string(item.scene_seed) +
-                              " seed " + std::to_string(item.episode_seed));
+    parallel_for(todo.size(), jobs, [&](std::size_t k) {
+        const Item& item = *todo[k];
+        SceneOptions so = o.scene;
+        so.city_seed = item.scene_seed;
+        RadioEnvironmentParams params = o.episode.env_params();
+        if (jobs > 1) {
+            params.threads = 1;  // the jobs share the cores
         }
-    };
-    std::vector<std::thread> threads;
-    for (std::size_t t = 1; t < jobs; ++t) {
-        threads.emplace_back(work);
-    }
-    work();
-    for (auto& t : threads) {
-        t.join();
-    }
-    if (failure) {
-        std::rethrow_exception(failure);
-    }
+        const wonder::training::SampleSet set = wonder::training::generate_samples(
+            make_scene(so), params, o.episode.config(item.episode_seed), o.episode.method_options(),
+            {item.split, item.scene_seed, item.episode_seed, fingerprint});
+        wonder::training::save_samples(set, item.file);
+        const std::lock_guard lock(io);
+        progress.show(++done, todo.size(),
+                      "labelled " + item.split + " scene " + std::to_string(item.scene_seed) +
+                          " seed " + std::to_string(item.episode_seed));
+    });
 }
 
 //! The samples of the items' files, features computed on each scene's static map.
@@ -356,23 +372,45 @@ void train_election(const wonder::nn::JepaWorldModel& world,
     params.seed = wonder::derive_seed(o.seed, stream);
     wonder::onboard::PlannerOptions options;
     options.negotiation = o.episode.method_options().negotiation;
+    const std::size_t jobs = job_count(o);
     for (std::size_t it = 0; it < iterations; ++it) {
-        ElectionRollouts rollouts;
-        double final_j = 0.0;
-        for (std::size_t e = 0; e < episodes; ++e) {
+        // Each rollout episode fills its own slot; the batch is their concatenation in episode
+        // order, so the update does not depend on --jobs.
+        std::vector<ElectionRollouts> per_episode(episodes);
+        std::vector<double> final_scores(episodes, 0.0);
+        std::size_t done = 0;
+        std::mutex io;
+        parallel_for(episodes, jobs, [&](std::size_t e) {
             const std::size_t k = (it * episodes + e) % scenes.size();
             SceneOptions so = o.scene;
             so.city_seed = scenes[k];
-            RadioEnvironment env(make_scene(so), o.episode.env_params());
-            ElectionRolloutMethod method(world, actor, options, rollouts);
+            RadioEnvironmentParams env_params = o.episode.env_params();
+            if (jobs > 1) {
+                env_params.threads = 1;  // the jobs share the cores
+            }
+            RadioEnvironment env(make_scene(so), env_params);
+            ElectionRolloutMethod method(world, actor, options, per_episode[e]);
             const auto result = run_episode(
                 env, method, o.episode.config(wonder::derive_seed(o.seed, stream, it, e)),
                 "rollout");
-            final_j += result.final_state().metrics.score;
+            final_scores[e] = result.final_state().metrics.score;
+            const std::lock_guard lock(io);
             char tail[160];
             std::snprintf(tail, sizeof tail, "stage %.0f PPO update %zu/%zu, rollout %zu/%zu",
-                          stage, it + 1, iterations, e + 1, episodes);
-            progress.show(it * episodes + e, iterations * episodes, tail);
+                          stage, it + 1, iterations, ++done, episodes);
+            progress.show(it * episodes + done, iterations * episodes, tail);
+        });
+        ElectionRollouts rollouts;
+        double final_j = 0.0;
+        for (std::size_t e = 0; e < episodes; ++e) {
+            ElectionRollouts& r = per_episode[e];
+            std::move(r.negotiations.begin(), r.negotiations.end(),
+                      std::back_inserter(rollouts.negotiations));
+            rollouts.final_scores.insert(rollouts.final_scores.end(), r.final_scores.begin(),
+                                         r.final_scores.end());
+            rollouts.min_connectivity.insert(rollouts.min_connectivity.end(),
+                                             r.min_connectivity.begin(), r.min_connectivity.end());
+            final_j += final_scores[e];
         }
         const ElectionUpdate u = update_election(actor, optimiser, rollouts, params, it);
         final_j /= static_cast<double>(episodes);
@@ -543,14 +581,17 @@ int cmd_train(const TrainOptions& o) {
     std::vector<std::array<double, 3>> ppo_curve;
     Json ppo_log = Json::array();
     const double stage2_start = progress.seconds();
-    train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
-                   ppo_curve, ppo_log, progress);
-    {
+    const fs::path stage2_path = fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn");
+    if (fs::exists(stage2_path)) {  // resume: stage 2 finished in an earlier run
+        actor = *wonder::harness::load_bundle(stage2_path).election;
+        std::printf("stage 2: reusing %s\n", stage2_path.string().c_str());
+    } else {
+        train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
+                       ppo_curve, ppo_log, progress);
         auto m = meta;
         m["stage"] = "2";
         m["ppo updates"] = std::to_string(ppo_updates);
-        wonder::harness::save_bundle(fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn"),
-                                     world, &actor, m);
+        wonder::harness::save_bundle(stage2_path, world, &actor, m);
     }
     summary["stage2_seconds"] = progress.seconds() - stage2_start;
 
@@ -562,27 +603,40 @@ int cmd_train(const TrainOptions& o) {
         std::size_t fresh = 0;
         wonder::onboard::PlannerOptions options;
         options.negotiation = o.episode.method_options().negotiation;
-        for (std::size_t e = 0; e < fresh_episodes; ++e) {
-            const std::uint64_t scene =
-                train_scenes[(a * fresh_episodes + e) % train_scenes.size()];
-            const fs::path file = fs::path(o.out) / "samples" /
-                                  ("fresh" + std::to_string(a) + "-" + std::to_string(scene) + "-" +
-                                   std::to_string(e) + ".wsd");
-            SampleSet set;
-            if (fs::exists(file)) {
-                set = load_samples(file);
-            } else {
-                SceneOptions so = o.scene;
-                so.city_seed = scene;
-                set = generate_fresh_samples(
-                    make_scene(so), o.episode.env_params(),
-                    o.episode.config(wonder::derive_seed(o.seed, 31, a, e)), options, world,
-                    wonder::nn::LearnedElection{&actor, false},
-                    {"train", scene, wonder::derive_seed(o.seed, 31, a, e), fingerprint}, "wonder");
-                save_samples(set, file);
+        const auto scene_of = [&](std::size_t e) {
+            return train_scenes[(a * fresh_episodes + e) % train_scenes.size()];
+        };
+        const auto file_of = [&](std::size_t e) {
+            return fs::path(o.out) / "samples" /
+                   ("fresh" + std::to_string(a) + "-" + std::to_string(scene_of(e)) + "-" +
+                    std::to_string(e) + ".wsd");
+        };
+        std::size_t labelled = 0;
+        std::mutex io;
+        parallel_for(fresh_episodes, job_count(o), [&](std::size_t e) {
+            if (fs::exists(file_of(e))) {
+                return;
             }
             SceneOptions so = o.scene;
-            so.city_seed = scene;
+            so.city_seed = scene_of(e);
+            RadioEnvironmentParams params = o.episode.env_params();
+            if (job_count(o) > 1) {
+                params.threads = 1;  // the jobs share the cores
+            }
+            const SampleSet set = generate_fresh_samples(
+                make_scene(so), params, o.episode.config(wonder::derive_seed(o.seed, 31, a, e)),
+                options, world, wonder::nn::LearnedElection{&actor, false},
+                {"train", scene_of(e), wonder::derive_seed(o.seed, 31, a, e), fingerprint},
+                "wonder");
+            save_samples(set, file_of(e));
+            const std::lock_guard lock(io);
+            progress.show(++labelled, fresh_episodes,
+                          "stage 3 alternation " + std::to_string(a + 1) + ": fresh labels");
+        });
+        for (std::size_t e = 0; e < fresh_episodes; ++e) {  // in episode order
+            const SampleSet set = load_samples(file_of(e));
+            SceneOptions so = o.scene;
+            so.city_seed = scene_of(e);
             RadioEnvironmentParams params = o.episode.env_params();
             wonder::onboard::StaticMapParams mp;
             mp.a2a = params.a2a;
@@ -590,8 +644,6 @@ int cmd_train(const TrainOptions& o) {
             const wonder::onboard::StaticMap map(make_scene(so), mp);
             append_situations(map, set, train);
             fresh += set.situations.size();
-            progress.show(e + 1, fresh_episodes,
-                          "stage 3 alternation " + std::to_string(a + 1) + ": fresh labels");
         }
         progress.finish();
         // Update the world model (election frozen), then discard the rollouts gathered under
@@ -599,6 +651,10 @@ int cmd_train(const TrainOptions& o) {
         WorldFit fit =
             fit_world(world, train, val, o, refine_epochs, 40 + a, progress, "stage 3 world model");
         world = fit.model;
+        // A new world model changes the latents the election reads and the pools it sees:
+        // the Adam moments of the old objective are dropped with its rollouts (this also makes
+        // a run resumed after stage 2 give the same bits as an uninterrupted one).
+        optimiser = ElectionOptimiser(actor, ElectionTrainParams{}.adam);
         train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 50 + a,
                        3.0, ppo_curve, ppo_log, progress);
         alternation_log.push_back({{"alternation", a + 1},
@@ -695,7 +751,8 @@ Command add_train_command(CLI::App& app) {
     cmd->add_option("--seed", train.seed, "initialisation and shuffling")
         ->check(non_negative())
         ->capture_default_str();
-    cmd->add_option("--jobs", train.jobs, "labelling episodes run at once")->capture_default_str();
+    cmd->add_option("--jobs", train.jobs, "episodes run at once (labelling and PPO rollouts)")
+        ->capture_default_str();
     cmd->add_option("--out,-o", train.out, "output directory (sample files are kept there)")
         ->capture_default_str();
     cmd->add_option("--export", train.export_dir,

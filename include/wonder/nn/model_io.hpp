@@ -358,14 +358,21 @@ inline void save_models(const std::filesystem::path& path,
                         std::span<const NamedMlp> networks,
                         const ModelMetadata& metadata = {}) {
     const std::string bytes = encode_models(networks, metadata);
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (!out) {
-        wonder::detail::fail(ErrorCode::io_error, "cannot write model file ", path.string());
+    // Written beside the target and renamed over it, so that an interrupted write never leaves
+    // a truncated file that a resumed run would take for a finished one.
+    const std::filesystem::path tmp = path.string() + ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) {
+            wonder::detail::fail(ErrorCode::io_error, "cannot write model file ", path.string());
+        }
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        if (!out) {
+            wonder::detail::fail(ErrorCode::io_error, "writing model file ", path.string(),
+                                 " failed");
+        }
     }
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) {
-        wonder::detail::fail(ErrorCode::io_error, "writing model file ", path.string(), " failed");
-    }
+    std::filesystem::rename(tmp, path);
 }
 
 //! Reads the model file at `path`; throws wonder::Error (io_error when it cannot be read,
