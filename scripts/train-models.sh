@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Trains the shipped weights of the learned methods from a fixed seed and copies them to models/:
+#   models/wonder.wnn          stages 1-3, JEPA      (wonder, wonder-no-election, wonder-r1)
+#   models/wonder-stage2.wnn   stages 1-2, JEPA      (wonder-no-alternating)
+#   models/wonder-dr.wnn       stages 1-2, DR        (wonder-dr)
+# The shipped configuration is WONDER_TRAIN_ARGS below (docs/learning.md gives its time and
+# memory on this 2-core machine). Everything resumes: rerun the same command after an
+# interruption and finished sample files and stage outputs are reused (delete train-out/ to
+# start over); a resumed run gives the same files as an uninterrupted one.
+#   bash scripts/train-models.sh                                        # the shipped models
+#   WONDER_TRAIN_ARGS="--train-scenes 4 --val-scenes 2" bash scripts/train-models.sh  # smaller
+# A larger configuration for a cluster is in docs/learning.md ("Training at scale").
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${WONDER_BUILD_DIR:-"$root/build"}
+out=${WONDER_TRAIN_OUT:-"$root/train-out"}
+jobs=${WONDER_JOBS:-2}  # episodes run at once (labelling, rollouts); merged in episode order
+args=${WONDER_TRAIN_ARGS:-"--train-scenes 16 --val-scenes 4"}
+bash "$root/scripts/install-deps.sh"
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build "$build" -j "$jobs" --target wonder_cli
+wonder="$build/apps/wonder/wonder"
+# shellcheck disable=SC2086
+"$wonder" train --out "$out" --seed 0 --jobs "$jobs" $args --variant jepa
+# shellcheck disable=SC2086
+"$wonder" train --out "$out" --seed 0 --jobs "$jobs" $args --variant dr
+mkdir -p "$root/models"
+cp "$out/wonder.wnn" "$out/wonder-stage2.wnn" "$out/wonder-dr.wnn" "$root/models/"
+echo "models/: $(cd "$root/models" && ls)"
