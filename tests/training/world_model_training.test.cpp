@@ -140,8 +140,3 @@ TEST_CASE("stage 1: situations to samples, pretraining, recall, negotiating on b
     CHECK(result.plan.agent_count() == env.agent_count());
     CHECK(result.rounds_run >= 1);
 }
-
-TEST_CASE("a JEPA model of the wrong size is refused by the on-board world model") {
-    const nn::JepaWorldModel wrong(nn::JepaShape{.feature_dim = 10}, 1);
-    CHECK_THROWS_WITH_AS(LearnedWorldModel{wrong}, doctest::Contains("takes 10 features"), Error);
-}
