@@ -69,3 +69,37 @@ TEST_CASE("a JEPA model of the wrong size is refused by name") {
     const nn::JepaWorldModel wrong(nn::JepaShape{.feature_dim = 10}, 1);
     CHECK_THROWS_WITH_AS(LearnedWorldModel{wrong}, doctest::Contains("takes 10 features"), Error);
 }
+
+TEST_CASE("the observations kept between calls never outlive their map or their view") {
+    const std::uint64_t seed = derive_seed(74, 2);
+    CAPTURE(seed);
+    const nn::JepaWorldModel net(
+        nn::JepaShape{.feature_dim = deployment_input_size, .latent_dim = 8, .hidden = 16}, seed);
+    const LearnedWorldModel model(net);  // one model across maps, as a long-lived planner
+    Rng rng(seed);
+    for (const std::uint64_t city : {3U, 5U, 3U}) {  // maps built, destroyed, built again
+        CAPTURE(city);
+        swarm::RadioEnvironment env(small_scene(city), small_params());
+        const auto map = map_of(env);
+        for (int move = 0; move < 2; ++move) {  // the same map, new positions
+            env.set_positions(random_feasible(env.lattice(), 4, rng));
+            const OnboardEnvironment on = onboard_at(env, *map);
+            for (std::size_t i = 0; i < on.agent_count(); ++i) {
+                const AgentId a = agent_at(i);
+                const auto& c = on.candidates(a);
+                const auto& n = on.neighbours(a);
+                const AgentView<OnboardEnvironment> view{
+                    a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
+                    std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
+                CandidateScores fast;
+                CandidateScores slow;
+                model.score(view, {}, fast);
+                model.score_reference(view, {}, slow);
+                for (std::size_t k = 0; k < c.size(); ++k) {
+                    CHECK(fast.score(k) ==
+                          doctest::Approx(slow.score(k)).epsilon(1e-3).scale(1e-4));
+                }
+            }
+        }
+    }
+}

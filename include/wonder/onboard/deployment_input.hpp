@@ -60,13 +60,18 @@ public:
     DeploymentInput(const UavView& view,
                     std::span<const Commit<swarm::Trajectory>> context,
                     const ObservationParams& params = {})
-        : view_(&view), params_(params) {
-        if (view.map == nullptr) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "deployment input without a map");
-        }
+        : DeploymentInput(view, context, params, observed(view, params)) {}
+
+    //! The same with o_i given: local_observation(view, params), computed once by a caller
+    //! that scores the same view under several contexts (the observation does not depend on
+    //! the context).
+    DeploymentInput(const UavView& view,
+                    std::span<const Commit<swarm::Trajectory>> context,
+                    const ObservationParams& params,
+                    const LocalObservation& observation)
+        : view_(&view), params_(params), observation_(observation) {
         const StaticMap& map = *view.map;
         const swarm::Lattice& lattice = map.lattice();
-        observation_ = local_observation(view, params);
         step_ = map.params().mobility.step;
         me_ = lattice.position(view.point);
         const VisibilityLayer& vis = map.visibility();
@@ -170,8 +175,8 @@ public:
             std::size_t seen = 0;
             std::size_t fresh = 0;
             for (std::size_t w = 0; w < ring.size(); ++w) {
-                seen += static_cast<std::size_t>(std::popcount(ring[w]));
-                fresh += static_cast<std::size_t>(std::popcount(ring[w] & ~known_[w]));
+                seen += bit_count(ring[w]);
+                fresh += bit_count(ring[w] & ~known_[w]);
             }
             const double n = std::max<double>(1.0, v.in_ring[r]);
             out[at + r] = static_cast<float>(static_cast<double>(seen) / n);
@@ -182,8 +187,8 @@ public:
         std::size_t gained = 0;
         std::size_t lost = 0;
         for (std::size_t w = 0; w < known_.size(); ++w) {
-            gained += static_cast<std::size_t>(std::popcount(v.all[w] & ~(known_[w] | (*own_)[w])));
-            lost += static_cast<std::size_t>(std::popcount((*own_)[w] & ~(known_[w] | v.all[w])));
+            gained += bit_count(v.all[w] & ~(known_[w] | (*own_)[w]));
+            lost += bit_count((*own_)[w] & ~(known_[w] | v.all[w]));
         }
         out[at + 3 * visibility_rings] =
             static_cast<float>(static_cast<double>(gained) / static_cast<double>(samples_));
@@ -211,6 +216,12 @@ public:
     [[nodiscard]] const LocalObservation& observation() const noexcept { return observation_; }
 
 private:
+    static LocalObservation observed(const UavView& view, const ObservationParams& params) {
+        if (view.map == nullptr) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "deployment input without a map");
+        }
+        return local_observation(view, params);
+    }
     const UavView* view_;
     ObservationParams params_;
     LocalObservation observation_{};

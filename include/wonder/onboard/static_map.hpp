@@ -12,7 +12,9 @@
 #ifndef WONDER_ONBOARD_STATIC_MAP_HPP
 #define WONDER_ONBOARD_STATIC_MAP_HPP
 
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <utility>
 
@@ -36,7 +38,7 @@ struct StaticMapParams {
 class StaticMap {
 public:
     explicit StaticMap(physics::Scene scene, StaticMapParams params = {})
-        : scene_(std::move(scene)), params_(params) {
+        : scene_(std::move(scene)), params_(params), serial_(next_serial()) {
         params_.a2a.validate();
         params_.mobility.validate();
         params_.visibility.validate();
@@ -52,6 +54,9 @@ public:
 
     [[nodiscard]] const physics::Scene& scene() const noexcept { return scene_; }
     [[nodiscard]] const StaticMapParams& params() const noexcept { return params_; }
+    //! A number no other StaticMap of this process has had: what caches keyed by map use, since
+    //! a new map may be built at the address of one destroyed.
+    [[nodiscard]] std::uint64_t serial() const noexcept { return serial_; }
     [[nodiscard]] const swarm::Lattice& lattice() const noexcept { return *lattice_; }
     [[nodiscard]] const physics::EmbreeScene& tracer() const noexcept { return *tracer_; }
     [[nodiscard]] const VisibilityLayer& visibility() const noexcept { return *visibility_; }
@@ -70,12 +75,17 @@ public:
     }
 
 private:
+    static std::uint64_t next_serial() noexcept {
+        static std::atomic<std::uint64_t> counter{0};
+        return ++counter;
+    }
     physics::Scene scene_;
     StaticMapParams params_;
     std::unique_ptr<physics::EmbreeScene> tracer_;
     std::unique_ptr<swarm::Lattice> lattice_;
     std::unique_ptr<physics::LinkCache> links_;
     std::unique_ptr<VisibilityLayer> visibility_;
+    std::uint64_t serial_;
 };
 
 }  // namespace wonder::onboard

@@ -67,11 +67,25 @@ inline constexpr std::size_t visibility_rings = 5;
 //! A bitset over the layer's samples.
 using SampleBits = std::vector<std::uint64_t>;
 
+//! Set bits of one word. std::popcount compiles to a call into libgcc unless the build targets
+//! a CPU with a popcount instruction (-mpopcnt, x86-64-v2), and that call was the largest
+//! single cost of a learned negotiation round; the branch-free bit sum below is inlined.
+[[nodiscard]] constexpr std::size_t bit_count(std::uint64_t w) noexcept {
+#if defined(__POPCNT__) || defined(__aarch64__)
+    return static_cast<std::size_t>(std::popcount(w));
+#else
+    w -= (w >> 1) & 0x5555555555555555ULL;
+    w = (w & 0x3333333333333333ULL) + ((w >> 2) & 0x3333333333333333ULL);
+    w = (w + (w >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+    return static_cast<std::size_t>((w * 0x0101010101010101ULL) >> 56);
+#endif
+}
+
 //! Number of set bits.
 [[nodiscard]] inline std::size_t count_bits(std::span<const std::uint64_t> bits) noexcept {
     std::size_t n = 0;
     for (const std::uint64_t w : bits) {
-        n += static_cast<std::size_t>(std::popcount(w));
+        n += bit_count(w);
     }
     return n;
 }

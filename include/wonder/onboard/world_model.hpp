@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -114,7 +115,9 @@ private:
     Eigen::MatrixXf candidate_part_;
 };
 
-//! A WorldModel of OnboardEnvironment backed by the deployment path of a JepaWorldModel.
+//! A WorldModel of OnboardEnvironment backed by the deployment path of a JepaWorldModel. It keeps
+//! scratch buffers and the observations of the views it scored, so one instance serves one
+//! thread.
 class LearnedWorldModel {
 public:
     explicit LearnedWorldModel(
@@ -162,7 +165,7 @@ public:
             return;
         }
         const UavView& uav = checked(view);
-        const DeploymentInput input(uav, context, params_);
+        const DeploymentInput input(uav, context, params_, observation_of(uav));
         candidates_.resize(static_cast<Eigen::Index>(candidate_input_size),
                            static_cast<Eigen::Index>(k));
         for (std::size_t c = 0; c < k; ++c) {
@@ -235,6 +238,22 @@ private:
         return *view.observation;
     }
 
+    //! o_i of a view, computed once per distinct view: a negotiation scores each UAV under
+    //! every context it learns, and o_i does not depend on the context.
+    const LocalObservation& observation_of(const UavView& uav) const {
+        for (const auto& c : observations_) {
+            if (c.map_serial == uav.map->serial() && c.view == uav) {
+                return c.observation;
+            }
+        }
+        if (observations_.size() >= observation_cache_size) {
+            observations_.erase(observations_.begin());
+        }
+        observations_.push_back({uav.map->serial(), uav, local_observation(uav, params_)});
+        return observations_.back().observation;
+    }
+    static constexpr std::size_t observation_cache_size = 64;
+
     const nn::JepaWorldModel* model_;
     ObservationParams params_;
     DeploymentNetwork network_;
@@ -243,6 +262,12 @@ private:
     mutable Eigen::MatrixXf candidates_;
     mutable Eigen::MatrixXf latent_;
     mutable Eigen::MatrixXf delta_;
+    struct CachedObservation {
+        std::uint64_t map_serial;
+        UavView view;
+        LocalObservation observation;
+    };
+    mutable std::vector<CachedObservation> observations_;
 };
 
 static_assert(WorldModel<LearnedWorldModel, OnboardEnvironment>);
