@@ -15,7 +15,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${WONDER_BUILD_DIR:-"$root/build"}
 out=${WONDER_TRAIN_OUT:-"$root/train-out"}
 jobs=${WONDER_JOBS:-2}  # episodes run at once (labelling, rollouts); merged in episode order
-args=${WONDER_TRAIN_ARGS:-"--train-scenes 16 --val-scenes 4"}
+args=${WONDER_TRAIN_ARGS:-}  # empty: the defaults of wonder train, the shipped configuration
 bash "$root/scripts/install-deps.sh"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$build" -j "$jobs" --target wonder_cli

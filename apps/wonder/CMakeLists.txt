@@ -26,7 +26,7 @@ if(WONDER_BUILD_TESTS)
     "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
     "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty"
     "bad_up_axis|scene --up-axis x|--up-axis: x not in"
-    "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method 'wonder'")
+    "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method .wonder.*need their model files in --models DIR")
   if(TARGET wonder::training)
     list(APPEND wonder_cli_bad_input
       "missing_model|run --model /nonexistent/model.wnn --no-png -q|cannot open model file /nonexistent/model.wnn"

@@ -370,11 +370,14 @@ inline std::string default_method(const MethodRegistry& registry) {
 //! Throws naming the method when the registry lacks it.
 inline void check_method(const MethodRegistry& registry, const std::string& name) {
     if (!registry.contains(name)) {
-        const bool learned = name == "wonder-jepa" || name == "wonder-dr";
+        const bool learned = name == "wonder" || name == "wonder-dr" ||
+                             name == "wonder-no-election" || name == "wonder-no-alternating" ||
+                             name == "wonder-r1";
         fail(ErrorCode::invalid_argument, "unknown method '", name,
              "' (known: ", registry.joined_names(), ")",
-             learned ? "; learned methods need --model FILE (wonder-jepa) or --dr-model FILE "
-                       "(wonder-dr), which `wonder train` writes"
+             learned ? "; the learned methods need their model files in --models DIR "
+                       "(wonder.wnn, wonder-stage2.wnn, wonder-dr.wnn, as `wonder train` or "
+                       "scripts/train-models.sh writes them) or --model FILE"
                      : "");
     }
 }

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <iterator>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -43,9 +44,9 @@ namespace fs = std::filesystem;
 struct TrainOptions {
     SceneOptions scene;
     EpisodeOptions episode;
-    long long train_scenes = 0;  //!< first N train scenes (0: all 42)
-    long long val_scenes = 0;    //!< first N validation scenes (0: all 9)
-    std::string seeds = "0";     //!< episode seeds per scene
+    long long train_scenes = 16;  //!< first N train scenes (0: all 42)
+    long long val_scenes = 4;     //!< first N validation scenes (0: all 9)
+    std::string seeds = "0";      //!< episode seeds per scene
     std::string variant = "jepa";
     long long epochs = 40;
     long long latent = 32;
@@ -53,8 +54,8 @@ struct TrainOptions {
     double learning_rate = 1e-3;
     long long batch_groups = 16;
     double ranking_weight = 0.1;
-    long long ppo_updates = 10;    //!< PPO updates of stage 2, and after each alternation
-    long long ppo_episodes = 4;    //!< rollout episodes per PPO update
+    long long ppo_updates = 15;    //!< PPO updates of stage 2, and after each alternation
+    long long ppo_episodes = 8;    //!< rollout episodes per PPO update
     long long alternations = 2;    //!< stage 3 alternations (JEPA only)
     long long fresh_episodes = 6;  //!< labelling episodes of the learned method per alternation
     long long refine_epochs = 5;   //!< world-model epochs per alternation
@@ -431,6 +432,39 @@ void train_election(const wonder::nn::JepaWorldModel& world,
     progress.finish();
 }
 
+//! Every option that changes what training writes, one line, recorded in each model file so
+//! that a resumed run can tell whether a stage file was made by the same configuration.
+std::string options_line(const TrainOptions& o) {
+    std::ostringstream line;
+    line.precision(17);
+    line << "epochs=" << o.epochs << " latent=" << o.latent << " hidden=" << o.hidden
+         << " lr=" << o.learning_rate << " batch=" << o.batch_groups
+         << " ranking=" << o.ranking_weight << " ppo=" << o.ppo_updates << "x" << o.ppo_episodes
+         << " alternations=" << o.alternations << " fresh=" << o.fresh_episodes
+         << " refine=" << o.refine_epochs;
+    return line.str();
+}
+
+//! A stage file of an earlier run, refused when it was made by another configuration (a
+//! resume must never mix the stages of two configurations).
+wonder::harness::LearnedBundle resumed_bundle(const fs::path& path,
+                                              const wonder::nn::ModelMetadata& expected) {
+    wonder::harness::LearnedBundle b = wonder::harness::load_bundle(path);
+    for (const auto& [key, value] : expected) {
+        const auto it = b.metadata.find(key);
+        const std::string found = it == b.metadata.end() ? "(none)" : it->second;
+        if (found != value) {
+            fail(ErrorCode::invalid_argument, path.string(),
+                 " was written by another training configuration (", key, ": '", found,
+                 "', this run: '", value, "'); use another --out or delete the file to redo it");
+        }
+    }
+    if (b.election == nullptr && path.filename().string().find("wonder") == 0) {
+        fail(ErrorCode::invalid_argument, path.string(), " holds no election networks");
+    }
+    return b;
+}
+
 int cmd_train(const TrainOptions& o) {
     using namespace wonder::training;
     o.episode.validate();
@@ -537,10 +571,11 @@ int cmd_train(const TrainOptions& o) {
                                    {"seed", std::to_string(o.seed)},
                                    {"train scenes", std::to_string(train_count)},
                                    {"validation scenes", std::to_string(val_count)},
-                                   {"episode seeds", o.seeds}};
+                                   {"episode seeds", o.seeds},
+                                   {"options", options_line(o)}};
     wonder::nn::JepaWorldModel world;
     if (fs::exists(world_path)) {  // resume: stage 1 finished in an earlier run
-        world = *wonder::harness::load_bundle(world_path).world;
+        world = *resumed_bundle(world_path, meta).world;
         std::printf("stage 1: reusing %s\n", world_path.string().c_str());
     } else {
         wonder::nn::JepaShape shape;
@@ -583,7 +618,7 @@ int cmd_train(const TrainOptions& o) {
     const double stage2_start = progress.seconds();
     const fs::path stage2_path = fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn");
     if (fs::exists(stage2_path)) {  // resume: stage 2 finished in an earlier run
-        actor = *wonder::harness::load_bundle(stage2_path).election;
+        actor = *resumed_bundle(stage2_path, meta).election;
         std::printf("stage 2: reusing %s\n", stage2_path.string().c_str());
     } else {
         train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
