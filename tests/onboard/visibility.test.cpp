@@ -1,7 +1,5 @@
-// The visibility layer against independent references: the bit count against a bit-by-bit
-// loop, and a lattice point's rings against one scalar occlusion ray per ground sample and the
-// ring edges applied by hand.
-#include <cmath>
+// The bit count of the visibility layer against a bit-by-bit loop (the layer's rings against
+// brute-force line of sight are tested in deployment_input.test.cpp, beside their features).
 #include <cstdint>
 #include <vector>
 
@@ -9,8 +7,6 @@
 
 #include <wonder/core/rng.hpp>
 #include <wonder/onboard/visibility.hpp>
-
-#include "onboard/fixtures.hpp"
 
 using namespace wonder;
 using namespace wonder::onboard;
@@ -35,41 +31,4 @@ TEST_CASE("bit_count counts the set bits of a word") {
         total += loop;
     }
     CHECK(count_bits(words) == total);
-}
-
-TEST_CASE("a lattice point's rings hold exactly the samples it sees, by distance") {
-    const std::uint64_t seed = derive_seed(75, 2);
-    CAPTURE(seed);
-    swarm::RadioEnvironment env(testing::small_scene(5), testing::small_params());
-    const auto map = testing::map_of(env);
-    const VisibilityLayer& layer = map->visibility();
-    const auto samples = layer.samples();
-    REQUIRE(samples.size() > 10);
-    Rng rng(seed);
-    const auto points = testing::random_feasible(env.lattice(), 4, rng);
-    for (const swarm::LatticePoint p : points) {
-        CAPTURE(p.ix);
-        CAPTURE(p.iy);
-        const auto& e = layer.at(p);
-        const physics::Vec3 uav = env.lattice().position(p);
-        std::vector<std::uint32_t> in_ring(visibility_rings, 0);
-        std::size_t seen = 0;
-        for (std::size_t s = 0; s < samples.size(); ++s) {
-            const double d = std::hypot(samples[s].x - uav.x, samples[s].y - uav.y);
-            std::size_t ring = 0;
-            for (const double edge : layer.params().ring_edges) {
-                ring += d >= edge ? 1 : 0;
-            }
-            ++in_ring[ring];
-            const bool visible = !map->tracer().occluded({uav, samples[s]});
-            const bool bit = ((e.visible[ring][s / 64] >> (s % 64)) & 1U) != 0;
-            CHECK(bit == visible);
-            CHECK((((e.all[s / 64] >> (s % 64)) & 1U) != 0) == visible);
-            seen += visible ? 1 : 0;
-        }
-        for (std::size_t r = 0; r < visibility_rings; ++r) {
-            CHECK(e.in_ring[r] == in_ring[r]);
-        }
-        CHECK(count_bits(e.all) == seen);
-    }
 }
