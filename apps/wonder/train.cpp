@@ -16,12 +16,14 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <wonder/harness/deployable_method.hpp>
 #include <wonder/harness/fingerprint.hpp>
 #include <wonder/harness/learned_methods.hpp>
 #include <wonder/nn/jepa.hpp>
@@ -164,6 +166,16 @@ std::size_t job_count(const TrainOptions& o) {
     return EpisodeOptions::count(o.jobs, "--jobs", 1, 64);
 }
 
+//! The simulator configuration of one of the episodes run at once: one ray thread each when
+//! several share the cores.
+RadioEnvironmentParams episode_env_params(const TrainOptions& o) {
+    RadioEnvironmentParams params = o.episode.env_params();
+    if (job_count(o) > 1) {
+        params.threads = 1;
+    }
+    return params;
+}
+
 void generate_missing(const std::vector<Item>& items,
                       const TrainOptions& o,
                       const std::string& fingerprint,
@@ -181,10 +193,7 @@ void generate_missing(const std::vector<Item>& items,
         const Item& item = *todo[k];
         SceneOptions so = o.scene;
         so.city_seed = item.scene_seed;
-        RadioEnvironmentParams params = o.episode.env_params();
-        if (jobs > 1) {
-            params.threads = 1;  // the jobs share the cores
-        }
+        const RadioEnvironmentParams params = episode_env_params(o);
         const wonder::training::SampleSet set = wonder::training::generate_samples(
             make_scene(so), params, o.episode.config(item.episode_seed), o.episode.method_options(),
             {item.split, item.scene_seed, item.episode_seed, fingerprint});
@@ -194,6 +203,15 @@ void generate_missing(const std::vector<Item>& items,
                       "labelled " + item.split + " scene " + std::to_string(item.scene_seed) +
                           " seed " + std::to_string(item.episode_seed));
     });
+}
+
+//! The static map of generated city `scene_seed` under the run's simulator configuration.
+std::unique_ptr<wonder::onboard::StaticMap> static_map_for(const TrainOptions& o,
+                                                           std::uint64_t scene_seed) {
+    SceneOptions so = o.scene;
+    so.city_seed = scene_seed;
+    return std::make_unique<wonder::onboard::StaticMap>(
+        make_scene(so), wonder::harness::static_map_params(o.episode.env_params()));
 }
 
 //! The samples of the items' files, features computed on each scene's static map.
@@ -215,14 +233,7 @@ wonder::training::WorldModelSamples load_samples_of(const std::vector<Item>& ite
                  " was labelled under another simulator configuration; delete it or use another "
                  "--out");
         }
-        SceneOptions so = o.scene;
-        so.city_seed = item.scene_seed;
-        RadioEnvironmentParams params = o.episode.env_params();
-        wonder::onboard::StaticMapParams mp;
-        mp.a2a = params.a2a;
-        mp.mobility = params.mobility;
-        const wonder::onboard::StaticMap map(make_scene(so), mp);
-        append_situations(map, set, out);
+        append_situations(*static_map_for(o, item.scene_seed), set, out);
         situations += set.situations.size();
     }
     return out;
@@ -385,10 +396,7 @@ void train_election(const wonder::nn::JepaWorldModel& world,
             const std::size_t k = (it * episodes + e) % scenes.size();
             SceneOptions so = o.scene;
             so.city_seed = scenes[k];
-            RadioEnvironmentParams env_params = o.episode.env_params();
-            if (jobs > 1) {
-                env_params.threads = 1;  // the jobs share the cores
-            }
+            const RadioEnvironmentParams env_params = episode_env_params(o);
             RadioEnvironment env(make_scene(so), env_params);
             ElectionRolloutMethod method(world, actor, options, per_episode[e]);
             const auto result = run_episode(
@@ -448,7 +456,8 @@ std::string options_line(const TrainOptions& o) {
 //! A stage file of an earlier run, refused when it was made by another configuration (a
 //! resume must never mix the stages of two configurations).
 wonder::harness::LearnedBundle resumed_bundle(const fs::path& path,
-                                              const wonder::nn::ModelMetadata& expected) {
+                                              const wonder::nn::ModelMetadata& expected,
+                                              bool with_election) {
     wonder::harness::LearnedBundle b = wonder::harness::load_bundle(path);
     for (const auto& [key, value] : expected) {
         const auto it = b.metadata.find(key);
@@ -459,7 +468,7 @@ wonder::harness::LearnedBundle resumed_bundle(const fs::path& path,
                  "', this run: '", value, "'); use another --out or delete the file to redo it");
         }
     }
-    if (b.election == nullptr && path.filename().string().find("wonder") == 0) {
+    if (with_election && b.election == nullptr) {
         fail(ErrorCode::invalid_argument, path.string(), " holds no election networks");
     }
     return b;
@@ -575,7 +584,7 @@ int cmd_train(const TrainOptions& o) {
                                    {"options", options_line(o)}};
     wonder::nn::JepaWorldModel world;
     if (fs::exists(world_path)) {  // resume: stage 1 finished in an earlier run
-        world = *resumed_bundle(world_path, meta).world;
+        world = *resumed_bundle(world_path, meta, false).world;
         std::printf("stage 1: reusing %s\n", world_path.string().c_str());
     } else {
         wonder::nn::JepaShape shape;
@@ -618,7 +627,7 @@ int cmd_train(const TrainOptions& o) {
     const double stage2_start = progress.seconds();
     const fs::path stage2_path = fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn");
     if (fs::exists(stage2_path)) {  // resume: stage 2 finished in an earlier run
-        actor = *resumed_bundle(stage2_path, meta).election;
+        actor = *resumed_bundle(stage2_path, meta, true).election;
         std::printf("stage 2: reusing %s\n", stage2_path.string().c_str());
     } else {
         train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
@@ -654,10 +663,7 @@ int cmd_train(const TrainOptions& o) {
             }
             SceneOptions so = o.scene;
             so.city_seed = scene_of(e);
-            RadioEnvironmentParams params = o.episode.env_params();
-            if (job_count(o) > 1) {
-                params.threads = 1;  // the jobs share the cores
-            }
+            const RadioEnvironmentParams params = episode_env_params(o);
             const SampleSet set = generate_fresh_samples(
                 make_scene(so), params, o.episode.config(wonder::derive_seed(o.seed, 31, a, e)),
                 options, world, wonder::nn::LearnedElection{&actor, false},
@@ -670,14 +676,7 @@ int cmd_train(const TrainOptions& o) {
         });
         for (std::size_t e = 0; e < fresh_episodes; ++e) {  // in episode order
             const SampleSet set = load_samples(file_of(e));
-            SceneOptions so = o.scene;
-            so.city_seed = scene_of(e);
-            RadioEnvironmentParams params = o.episode.env_params();
-            wonder::onboard::StaticMapParams mp;
-            mp.a2a = params.a2a;
-            mp.mobility = params.mobility;
-            const wonder::onboard::StaticMap map(make_scene(so), mp);
-            append_situations(map, set, train);
+            append_situations(*static_map_for(o, scene_of(e)), set, train);
             fresh += set.situations.size();
         }
         progress.finish();

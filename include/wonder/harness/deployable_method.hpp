@@ -29,15 +29,23 @@
 
 namespace wonder::harness {
 
-//! The static map a UAV of this simulator carries: the simulator's scene and its link and
-//! mobility parameters (the radio field's parameters are not part of it).
+//! The static-map parameters of a simulator configuration: its link and mobility parameters
+//! (the radio field's parameters are not part of what a UAV carries).
+[[nodiscard]] inline onboard::StaticMapParams static_map_params(
+    const swarm::RadioEnvironmentParams& params, onboard::VisibilityParams visibility = {}) {
+    onboard::StaticMapParams p;
+    p.a2a = params.a2a;
+    p.mobility = params.mobility;
+    p.visibility = visibility;
+    return p;
+}
+
+//! The static map a UAV of this simulator carries: the simulator's scene and
+//! static_map_params of its configuration.
 [[nodiscard]] inline std::unique_ptr<onboard::StaticMap> static_map_of(
     const swarm::RadioEnvironment& env, onboard::VisibilityParams visibility = {}) {
-    onboard::StaticMapParams p;
-    p.a2a = env.params().a2a;
-    p.mobility = env.params().mobility;
-    p.visibility = visibility;
-    return std::make_unique<onboard::StaticMap>(env.scene(), p);
+    return std::make_unique<onboard::StaticMap>(env.scene(),
+                                                static_map_params(env.params(), visibility));
 }
 
 //! The swarm's on-board views at the simulator's current state. Throws wonder::Error when the
@@ -56,6 +64,23 @@ namespace wonder::harness {
         }
     }
     return onboard;
+}
+
+//! The simulator's record of an on-board plan: the plan, its H steps and what the negotiation
+//! did. No plan was evaluated to decide.
+[[nodiscard]] inline swarm::Decision decision_of(const onboard::OnboardPlan& plan,
+                                                 const swarm::RadioEnvironment& env) {
+    swarm::Decision d;
+    d.plan = plan.plan;
+    d.stats.negotiated = true;
+    d.stats.commits = plan.negotiation.commits.size();
+    d.stats.rounds = plan.negotiation.rounds_run;
+    d.stats.proposals = plan.negotiation.traffic.total_proposals();
+    d.stats.bits = plan.total_bits();
+    d.stats.evaluations = 0;
+    d.stats.moved = swarm::detail::moved_count(env, d.plan);
+    d.steps = env.plan_steps(d.plan);
+    return d;
 }
 
 //! A planner behind the swarm::Method interface (file comment). `Planner` has
@@ -78,17 +103,7 @@ public:
         }
         const onboard::OnboardEnvironment onboard = onboard_view_of(env, *map_);
         last_ = planner_->plan(onboard, ctx.seed);
-        swarm::Decision d;
-        d.plan = last_.plan;
-        d.stats.negotiated = true;
-        d.stats.commits = last_.negotiation.commits.size();
-        d.stats.rounds = last_.negotiation.rounds_run;
-        d.stats.proposals = last_.negotiation.traffic.total_proposals();
-        d.stats.bits = last_.total_bits();
-        d.stats.evaluations = 0;  // no plan is evaluated to decide
-        d.stats.moved = swarm::detail::moved_count(env, d.plan);
-        d.steps = env.plan_steps(d.plan);
-        return d;
+        return decision_of(last_, env);
     }
 
     [[nodiscard]] const onboard::OnboardPlan& last_plan() const noexcept { return last_; }

@@ -60,7 +60,7 @@ public:
     DeploymentInput(const UavView& view,
                     std::span<const Commit<swarm::Trajectory>> context,
                     const ObservationParams& params = {})
-        : DeploymentInput(view, context, params, observed(view, params)) {}
+        : DeploymentInput(view, context, params, local_observation(view, params)) {}
 
     //! The same with o_i given: local_observation(view, params), computed once by a caller
     //! that scores the same view under several contexts (the observation does not depend on
@@ -70,6 +70,9 @@ public:
                     const ObservationParams& params,
                     const LocalObservation& observation)
         : view_(&view), params_(params), observation_(observation) {
+        if (view.map == nullptr) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "deployment input without a map");
+        }
         const StaticMap& map = *view.map;
         const swarm::Lattice& lattice = map.lattice();
         step_ = map.params().mobility.step;
@@ -216,12 +219,6 @@ public:
     [[nodiscard]] const LocalObservation& observation() const noexcept { return observation_; }
 
 private:
-    static LocalObservation observed(const UavView& view, const ObservationParams& params) {
-        if (view.map == nullptr) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "deployment input without a map");
-        }
-        return local_observation(view, params);
-    }
     const UavView* view_;
     ObservationParams params_;
     LocalObservation observation_{};

@@ -99,14 +99,7 @@ public:
         RecordingObserver<swarm::Trajectory> seen;
         const onboard::OnboardPlan plan = planner_.plan(onboard, ctx.seed, seen);
         record(env, ctx, seen, plan);
-        swarm::Decision d;
-        d.plan = plan.plan;
-        d.stats.negotiated = true;
-        d.stats.commits = plan.negotiation.commits.size();
-        d.stats.rounds = plan.negotiation.rounds_run;
-        d.stats.bits = plan.total_bits();
-        d.steps = env.plan_steps(d.plan);
-        return d;
+        return harness::decision_of(plan, env);
     }
 
 private:

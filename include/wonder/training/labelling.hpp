@@ -179,15 +179,7 @@ public:
         const OracleLabeller<onboard::LearnedWorldModel> labelled(model_, env, *sink_);
         onboard::OnboardPlanner<OracleLabeller<onboard::LearnedWorldModel>, Pol> planner(
             labelled, policy_, options_);
-        const onboard::OnboardPlan plan = planner.plan(onboard, ctx.seed);
-        swarm::Decision d;
-        d.plan = plan.plan;
-        d.stats.negotiated = true;
-        d.stats.commits = plan.negotiation.commits.size();
-        d.stats.rounds = plan.negotiation.rounds_run;
-        d.stats.bits = plan.total_bits();
-        d.steps = env.plan_steps(d.plan);
-        return d;
+        return harness::decision_of(planner.plan(onboard, ctx.seed), env);
     }
 
 private:

@@ -144,49 +144,6 @@ inline void append_situations(const onboard::StaticMap& map,
     }
 }
 
-//! Top-k recall of the model's ranking (fig:Stage1_Ensemble_Recall): the share of the given
-//! groups whose best candidate under the measured changes (w^T Delta mu, the oracle's ranking;
-//! first of equals) is among the k best under the predicted ones.
-[[nodiscard]] inline double top_k_recall(const nn::JepaWorldModel& model,
-                                         const WorldModelSamples& samples,
-                                         std::span<const std::uint32_t> groups,
-                                         std::size_t k,
-                                         std::span<const double> metric_weights) {
-    if (groups.empty() || k == 0 || metric_weights.size() != physics::metric_count) {
-        wonder::detail::fail(ErrorCode::invalid_argument, "recall over ", groups.size(),
-                             " groups at k = ", k, " with ", metric_weights.size(),
-                             " metric weights");
-    }
-    std::vector<std::uint32_t> sorted(groups.begin(), groups.end());
-    std::sort(sorted.begin(), sorted.end());
-    const nn::JepaBatch b = samples.batch(sorted);
-    const Eigen::MatrixXd predicted = model.predict(b.features);
-    const Eigen::Map<const Eigen::VectorXd> w(metric_weights.data(),
-                                              static_cast<Eigen::Index>(metric_weights.size()));
-    std::map<std::uint32_t, std::vector<Eigen::Index>> members;
-    for (std::size_t c = 0; c < b.group.size(); ++c) {
-        members[b.group[c]].push_back(static_cast<Eigen::Index>(c));
-    }
-    std::size_t hits = 0;
-    for (const auto& [g, cols] : members) {
-        Eigen::Index best = cols.front();
-        for (const Eigen::Index c : cols) {
-            if (w.dot(b.delta_mu.col(c)) > w.dot(b.delta_mu.col(best))) {
-                best = c;
-            }
-        }
-        // Candidates ranked above `best` by the prediction (ties to the lower index).
-        const double mine = w.dot(predicted.col(best));
-        std::size_t above = 0;
-        for (const Eigen::Index c : cols) {
-            const double v = w.dot(predicted.col(c));
-            above += (v > mine || (v == mine && c < best)) ? 1U : 0U;
-        }
-        hits += above < k ? 1U : 0U;
-    }
-    return static_cast<double>(hits) / static_cast<double>(members.size());
-}
-
 //! Spearman's rank correlation of a and b (average ranks for ties); 0 for fewer than 2 values
 //! or a constant side.
 [[nodiscard]] inline double spearman(std::span<const double> a, std::span<const double> b) {
