@@ -46,7 +46,7 @@ TEST_CASE("materials map names, heights and reflection coefficients") {
     CHECK(material_from_name("Wood") == Material::wood);
     CHECK(material_from_name("itu_brick") == Material::brick);
     CHECK(material_from_name("itu_medium_dry_ground") == Material::ground);
-    CHECK(material_from_name("itu_plywood") == Material::wood);
+    CHECK(material_from_name("itu_plywood") == Material::plywood);
     CHECK(material_from_name("unobtainium") == Material::unknown);
     CHECK(material_from_name("") == Material::unknown);
     CHECK(std::string(to_string(Material::marble)) == "marble");

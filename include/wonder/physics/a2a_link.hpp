@@ -104,11 +104,18 @@ inline constexpr double a2a_min_distance = 1.0;
         case Material::metal:
             return 23.0 + 0.3 * f;
         case Material::wood:
+        case Material::plasterboard:
+        case Material::ceiling_board:
+        case Material::chipboard:
+        case Material::plywood:
+        case Material::floorboard:
             return 4.85 + 0.12 * f;
         case Material::concrete:
         case Material::marble:
         case Material::brick:
         case Material::ground:
+        case Material::very_dry_ground:
+        case Material::wet_ground:
         case Material::unknown:
             return 5.0 + 4.0 * f;
     }

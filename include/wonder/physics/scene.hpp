@@ -33,17 +33,29 @@ namespace wonder::physics {
 
 // ---- Materials ------------------------------------------------------------------------------
 
-//! Surface material of a building face; drives the reflection coefficient.
+//! Surface material of a building face or of the ground: which reflection and transmission
+//! coefficients it gets (materials.hpp). The names are those of ITU-R P.2040-3 Table 3, as
+//! Sionna RT's `itu_*` radio materials use them.
 enum class Material : std::uint8_t {
-    concrete,  ///< SPEC default for low-rise (<= 15 m) generated buildings
-    glass,     ///< SPEC default for mid-rise (15-40 m) generated buildings
-    metal,     ///< SPEC default for high-rise (> 40 m) generated buildings
-    marble,    ///< ITU-R P.2040 "marble", used by Sionna scenes
-    wood,      ///< ITU-R P.2040 "wood" (also plywood, chipboard, floorboard)
-    brick,     ///< ITU-R P.2040 "brick"
-    ground,    ///< any of the ITU ground types (very dry, medium dry, wet)
-    unknown,   ///< a name the loader does not recognise
+    concrete,         ///< SPEC default for low-rise (<= 15 m) generated buildings
+    glass,            ///< SPEC default for mid-rise (15-40 m) generated buildings
+    metal,            ///< SPEC default for high-rise (> 40 m) generated buildings
+    marble,           ///< ITU-R P.2040 "marble", used by Sionna scenes
+    wood,             ///< ITU-R P.2040 "wood"
+    brick,            ///< ITU-R P.2040 "brick"
+    ground,           ///< ITU-R P.2040 "medium dry ground", and a ground named without a type
+    plasterboard,     ///< ITU-R P.2040 "plasterboard"
+    ceiling_board,    ///< ITU-R P.2040 "ceiling board"
+    chipboard,        ///< ITU-R P.2040 "chipboard"
+    plywood,          ///< ITU-R P.2040 "plywood"
+    floorboard,       ///< ITU-R P.2040 "floorboard" (P.2040 fits it for 50-100 GHz only)
+    very_dry_ground,  ///< ITU-R P.2040 "very dry ground"
+    wet_ground,       ///< ITU-R P.2040 "wet ground"
+    unknown,          ///< a face nobody named a material for (evaluated as concrete)
 };
+
+//! Number of Material values (unknown is the last).
+inline constexpr std::size_t material_count = static_cast<std::size_t>(Material::unknown) + 1;
 
 //! Name of a Material ("concrete", "glass", ...).
 [[nodiscard]] constexpr const char* to_string(Material material) noexcept {
@@ -62,6 +74,20 @@ enum class Material : std::uint8_t {
             return "brick";
         case Material::ground:
             return "ground";
+        case Material::plasterboard:
+            return "plasterboard";
+        case Material::ceiling_board:
+            return "ceiling_board";
+        case Material::chipboard:
+            return "chipboard";
+        case Material::plywood:
+            return "plywood";
+        case Material::floorboard:
+            return "floorboard";
+        case Material::very_dry_ground:
+            return "very_dry_ground";
+        case Material::wet_ground:
+            return "wet_ground";
         case Material::unknown:
             return "unknown";
     }
@@ -69,19 +95,45 @@ enum class Material : std::uint8_t {
 }
 
 //! Maps a material name as Sionna/Mitsuba or OSM write it ("itu_concrete", "itu-marble",
-//! "mat-itu_glass", "Metal", "stone", ...) to a Material. Matching is case-insensitive and by
-//! keyword, so prefixes and suffixes do not matter; names with no known keyword give unknown.
+//! "mat-itu_glass", "Metal", "itu_very_dry_ground", "stone", ...) to a Material. Matching is
+//! case-insensitive, ignores '_', '-' and spaces, and goes by keyword, so prefixes and suffixes
+//! do not matter; names with no known keyword give unknown (the loaders count and report them).
 [[nodiscard]] inline Material material_from_name(std::string_view name) {
-    std::string lower(name);
-    for (char& c : lower) {
-        if (c >= 'A' && c <= 'Z') {
-            c = static_cast<char>(c - 'A' + 'a');
+    std::string key;
+    key.reserve(name.size());
+    for (char c : name) {
+        if (c == '_' || c == '-' || c == ' ') {
+            continue;
         }
+        key.push_back(c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c);
     }
-    const auto has = [&lower](std::string_view word) {
-        return lower.find(word) != std::string::npos;
+    const auto has = [&key](std::string_view word) {
+        return key.find(word) != std::string::npos;
     };
-    // The first keyword family found in this order wins, so a compound name such as
+    // The P.2040 names that contain another family's keyword come first ("plasterboard" holds
+    // "plaster" and "board", "verydryground" holds "ground").
+    if (has("plasterboard")) {
+        return Material::plasterboard;
+    }
+    if (has("ceilingboard")) {
+        return Material::ceiling_board;
+    }
+    if (has("chipboard")) {
+        return Material::chipboard;
+    }
+    if (has("plywood")) {
+        return Material::plywood;
+    }
+    if (has("floorboard")) {
+        return Material::floorboard;
+    }
+    if (has("verydryground")) {
+        return Material::very_dry_ground;
+    }
+    if (has("wetground")) {
+        return Material::wet_ground;
+    }
+    // Then families, the first found in this order winning, so a compound name such as
     // "glass_concrete" counts as concrete; families never overlap otherwise.
     if (has("concrete") || has("cement") || has("plaster")) {
         return Material::concrete;
@@ -107,13 +159,16 @@ enum class Material : std::uint8_t {
     return Material::unknown;
 }
 
-//! Amplitude reflection coefficient |Gamma| of a material (fraction of field amplitude kept by a
-//! specular bounce).
+//! Amplitude reflection coefficient |Gamma| of a material in the constant-coefficient models
+//! (materials.hpp: `paper` and `scene`), the fraction of field amplitude a specular bounce
+//! keeps at every angle.
 //!
 //! concrete 0.6, glass 0.4 and metal 0.85 are the paper's values (`tab:params`). The others are
 //! chosen by us, not measured: ordered as the normal-incidence magnitudes that ITU-R P.2040
-//! permittivities give at 3.5 GHz (wood < brick < concrete < marble < metal) and put on the
-//! paper's scale: marble 0.65, brick 0.5, wood 0.3, ground 0.5. unknown is treated as concrete.
+//! permittivities give at 3.5 GHz and put on the paper's scale (concrete's 0.39 -> 0.6):
+//! marble 0.65, floorboard 0.5, brick 0.5, plywood 0.45, plasterboard 0.4, chipboard 0.35,
+//! wood 0.3, ceiling board 0.15; grounds: wet 0.65, medium dry 0.5, very dry 0.4. unknown is
+//! treated as concrete.
 [[nodiscard]] constexpr double reflection_coefficient(Material material) noexcept {
     switch (material) {
         case Material::concrete:
@@ -130,10 +185,40 @@ enum class Material : std::uint8_t {
             return 0.5;
         case Material::ground:
             return 0.5;
+        case Material::plasterboard:
+            return 0.4;
+        case Material::ceiling_board:
+            return 0.15;
+        case Material::chipboard:
+            return 0.35;
+        case Material::plywood:
+            return 0.45;
+        case Material::floorboard:
+            return 0.5;
+        case Material::very_dry_ground:
+            return 0.4;
+        case Material::wet_ground:
+            return 0.65;
         case Material::unknown:
             return 0.6;
     }
     return 0.6;
+}
+
+//! Sionna RT's thickness of every material it ships (`DEFAULT_THICKNESS`, radio_material.py),
+//! metres; what a face gets when its file gives no thickness.
+inline constexpr double default_material_thickness = 0.1;
+
+//! Slab thickness of each material, metres, indexed by Material.
+using MaterialThickness = std::array<double, material_count>;
+
+//! Every material default_material_thickness thick.
+[[nodiscard]] constexpr MaterialThickness default_thicknesses() noexcept {
+    MaterialThickness t{};
+    for (auto& d : t) {
+        d = default_material_thickness;
+    }
+    return t;
 }
 
 //! The paper's by-height rule (`tab:params`): concrete up to 15 m, glass above 15 m up to
@@ -232,6 +317,13 @@ struct TriangleMesh {
     std::vector<std::array<float, 3>> vertices;           //!< scene metres, z up
     std::vector<std::array<std::uint32_t, 3>> triangles;  //!< indices into vertices
     std::vector<Material> triangle_material;              //!< one per triangle
+    //! Index into Scene::buildings of each triangle's building (no_building where none), when
+    //! the producer knows it (extruded footprints, mesh parts); empty when nobody does. The
+    //! paper's material model gives a face the height rule of its building through it.
+    std::vector<std::uint32_t> triangle_building;
+
+    //! The triangle_building entry of a triangle that belongs to no known building.
+    static constexpr std::uint32_t no_building = 0xFFFFFFFFU;
 
     //! Number of triangles.
     [[nodiscard]] std::size_t size() const noexcept { return triangles.size(); }
@@ -260,15 +352,29 @@ struct TriangleMesh {
         triangles.push_back({a, b, c});
         triangle_material.push_back(material);
     }
-    //! Appends another mesh (indices are shifted).
+    //! Appends another mesh (indices are shifted). Building indices are kept where both
+    //! meshes have them (a mesh without them contributes no_building entries).
     void append(const TriangleMesh& other) {
         const auto offset = static_cast<std::uint32_t>(vertices.size());
+        const bool buildings = triangle_building.size() == triangles.size() &&
+                               (!triangle_building.empty() || !other.triangle_building.empty());
         vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
         for (std::size_t t = 0; t < other.triangles.size(); ++t) {
             const auto& tri = other.triangles[t];
             triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
             triangle_material.push_back(other.triangle_material[t]);
+            if (buildings) {
+                triangle_building.push_back(other.triangle_building.size() == other.size()
+                                                ? other.triangle_building[t]
+                                                : no_building);
+            }
         }
+    }
+    //! Records that triangles [first, size()) belong to building `index`, filling earlier
+    //! triangles without an entry with no_building.
+    void set_building(std::size_t first, std::uint32_t index) {
+        triangle_building.resize(first, no_building);
+        triangle_building.resize(triangles.size(), index);
     }
     //! Bounding box of the vertices that triangles use (unused vertices are ignored).
     [[nodiscard]] Bounds3 bounds() const noexcept {
@@ -628,6 +734,11 @@ struct Scene {
     ServiceGrid grid;                 //!< receivers and the building raster
     Point2 gateway{0.0, 0.0};         //!< fixed backhaul gateway (x, y), on the grid boundary
     double ground_z = 0.0;            //!< height of the ground plane
+    //! Material of the ground plane: P.2040 medium dry ground unless the file names the
+    //! material of the part recognised as ground (etoile: concrete).
+    Material ground_material = Material::ground;
+    //! Slab thickness per material, metres (Sionna's 0.1 m unless the file gives one).
+    MaterialThickness thickness = default_thicknesses();
 
     //! True when every building has a footprint, so point queries are exact polygon tests.
     [[nodiscard]] bool has_footprints() const noexcept {
@@ -909,10 +1020,12 @@ inline Ring bridge_holes(const Ring& outer, const std::vector<Ring>& holes) {
 [[nodiscard]] inline TriangleMesh extrude_buildings(const std::vector<Building>& buildings,
                                                     double ground_z = 0.0) {
     TriangleMesh mesh;
-    for (const auto& original : buildings) {
+    for (std::size_t index = 0; index < buildings.size(); ++index) {
+        const Building& original = buildings[index];
         if (original.footprint.size() < 3) {
             continue;
         }
+        const std::size_t first = mesh.size();
         Building b = original;
         detail::normalise_ring(b.footprint, true);
         for (auto& h : b.holes) {
@@ -945,6 +1058,7 @@ inline Ring bridge_holes(const Ring& outer, const std::vector<Ring>& holes) {
         for (const auto& t : tris) {
             mesh.add_triangle(base + t[0], base + t[1], base + t[2], b.material);
         }
+        mesh.set_building(first, static_cast<std::uint32_t>(index));
     }
     return mesh;
 }
@@ -1137,22 +1251,29 @@ inline void require_serviceable(const Scene& scene, std::string_view source) {
     Scene out;
     out.name = scene.name;
     out.ground_z = scene.ground_z;
+    out.ground_material = scene.ground_material;
+    out.thickness = scene.thickness;
     out.grid = make_grid(centre_x, centre_y, size, scene.grid.cell, scene.grid.receiver_height);
     const double lo_x = out.grid.origin_x - margin;
     const double lo_y = out.grid.origin_y - margin;
     const double hi_x = out.grid.origin_x + out.grid.width() + margin;
     const double hi_y = out.grid.origin_y + out.grid.depth() + margin;
     const bool footprints = scene.has_footprints();
-    for (const auto& b : scene.buildings) {
-        if (b.footprint.empty()) {
-            out.buildings.push_back(b);
-            continue;
+    std::vector<std::uint32_t> building_remap(scene.buildings.size(), TriangleMesh::no_building);
+    for (std::size_t i = 0; i < scene.buildings.size(); ++i) {
+        const auto& b = scene.buildings[i];
+        bool keep = b.footprint.empty();
+        if (!keep) {
+            const auto box = ring_bounds(b.footprint);
+            keep = box[2] >= lo_x && box[0] <= hi_x && box[3] >= lo_y && box[1] <= hi_y;
         }
-        const auto box = ring_bounds(b.footprint);
-        if (box[2] >= lo_x && box[0] <= hi_x && box[3] >= lo_y && box[1] <= hi_y) {
+        if (keep) {
+            building_remap[i] = static_cast<std::uint32_t>(out.buildings.size());
             out.buildings.push_back(b);
         }
     }
+    const bool building_index = scene.mesh.triangle_building.size() == scene.mesh.size() &&
+                                !scene.mesh.triangle_building.empty();
     std::vector<std::uint32_t> remap(scene.mesh.vertices.size(),
                                      std::numeric_limits<std::uint32_t>::max());
     for (std::size_t t = 0; t < scene.mesh.size(); ++t) {
@@ -1174,6 +1295,11 @@ inline void require_serviceable(const Scene& scene, std::string_view source) {
             tri[k] = remap[v];
         }
         out.mesh.add_triangle(tri[0], tri[1], tri[2], scene.mesh.triangle_material[t]);
+        if (building_index) {
+            const std::uint32_t b = scene.mesh.triangle_building[t];
+            out.mesh.triangle_building.push_back(
+                b < building_remap.size() ? building_remap[b] : TriangleMesh::no_building);
+        }
     }
     if (footprints) {
         rasterise_footprints(out.grid, out.buildings);

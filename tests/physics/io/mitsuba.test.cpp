@@ -141,7 +141,7 @@ TEST_CASE("Mitsuba XML: Sionna's etoile scene") {
     CHECK(r.recentre_offset == Vec3{0.0, 0.0, 0.0});
     CHECK(r.padded_share == doctest::Approx(1.0 - 338.0 / 350.0).epsilon(0.01));
     CHECK(r.warnings.empty());
-    std::array<std::size_t, 8> per_material{};
+    std::array<std::size_t, material_count> per_material{};
     for (const auto m : loaded.scene.mesh.triangle_material) {
         ++per_material[static_cast<std::size_t>(m)];
     }
