@@ -344,3 +344,20 @@ TEST_CASE("GeoJSON: the Brussels window is mostly padding, and says so") {
     CHECK(loaded.report.invalid_footprints == 0);
     CHECK(loaded.report.height_unparsed == 0);
 }
+
+TEST_CASE("GeoJSON: a building:material that names no material warns, once per value") {
+    const std::string text =
+        R"({"type":"FeatureCollection","features":[)" +
+        feature(R"({"building":"yes","height":"12","building:material":"adobe"})") + "," +
+        feature(R"({"building":"yes","height":"30","building:material":"adobe"})", 0.002) + "," +
+        feature(R"({"building":"yes","height":"20","building:material":"brick"})", 0.004) + "]}";
+    const LoadedScene loaded = load_geojson_text(text, "town.geojson");
+    // One warning for the unknown value (others, on padding or the gateway, may follow).
+    const auto adobe = std::count_if(loaded.report.warnings.begin(), loaded.report.warnings.end(),
+                                     [](const std::string& w) { return contains(w, "'adobe'"); });
+    CHECK(adobe == 1);
+    CHECK(warned(loaded.report, {"town.geojson", "'adobe'", "2 buildings"}));
+    CHECK(loaded.scene.buildings[0].material == Material::concrete);  // 12 m, height rule
+    CHECK(loaded.scene.buildings[1].material == Material::glass);     // 30 m
+    CHECK(loaded.scene.buildings[2].material == Material::brick);
+}

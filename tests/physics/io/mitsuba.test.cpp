@@ -160,3 +160,62 @@ TEST_CASE("Mitsuba XML: Sionna's etoile scene") {
     CHECK(top <= r.max_height + 1e-3);
     CHECK(top > 0.9 * r.max_height);
 }
+
+TEST_CASE("Mitsuba XML: an unknown material warns and takes the height rule, not concrete") {
+    TempDir dir("mitsuba-materials");
+    fs::create_directories(dir / "meshes");
+    Verts v1;
+    Faces f1;
+    box(v1, f1, 0, 0, 10, 10, 45);
+    write_binary_ply(dir / "meshes/tower.ply", v1, f1);
+    Verts v2;
+    Faces f2;
+    box(v2, f2, 30, 0, 8, 8, 12);
+    write_binary_ply(dir / "meshes/hall.ply", v2, f2);
+    Verts v3;
+    Faces f3;
+    plane(v3, f3, 150);
+    write_binary_ply(dir / "meshes/ground.ply", v3, f3);
+    write_text(dir / "scene.xml", R"(<scene version="2.1.0">
+  <bsdf type="itu-radio-material" id="odd"><string name="type" value="unobtainium"/></bsdf>
+  <bsdf type="itu-radio-material" id="stone"><string name="type" value="marble"/>
+    <float name="thickness" value="0.3"/></bsdf>
+  <bsdf type="itu-radio-material" id="soil"><string name="type" value="wet_ground"/></bsdf>
+  <shape type="ply" id="tower"><string name="filename" value="meshes/tower.ply"/><ref id="odd"/></shape>
+  <shape type="ply" id="hall"><string name="filename" value="meshes/hall.ply"/><ref id="stone"/></shape>
+  <shape type="ply" id="ground"><string name="filename" value="meshes/ground.ply"/><ref id="soil"/></shape>
+</scene>)");
+    const LoadedScene loaded = load_mitsuba(dir / "scene.xml");
+    const LoadReport& r = loaded.report;
+    CHECK(r.unknown_materials == 1);
+    REQUIRE(r.warnings.size() == 1);
+    CHECK(contains(r.warnings[0], "scene.xml"));
+    CHECK(contains(r.warnings[0], "unobtainium"));
+    CHECK(contains(r.warnings[0], "height rule"));
+    const Scene& s = loaded.scene;
+    CHECK(s.buildings[0].material == Material::metal);  // 45 m: the height rule, not concrete
+    CHECK(s.buildings[1].material == Material::marble);
+    CHECK(s.thickness[static_cast<std::size_t>(Material::marble)] == doctest::Approx(0.3));
+    CHECK(s.thickness[static_cast<std::size_t>(Material::concrete)] == doctest::Approx(0.1));
+    CHECK(s.ground_material == Material::wet_ground);
+    REQUIRE(s.mesh.triangle_building.size() == s.mesh.size());
+    for (std::size_t t = 0; t < s.mesh.size(); ++t) {
+        CHECK(s.mesh.triangle_building[t] < s.buildings.size());
+    }
+    // A thickness that is not a positive number is refused with the line.
+    write_text(dir / "bad.xml", R"(<scene version="2.1.0">
+  <bsdf type="itu-radio-material" id="stone"><string name="type" value="marble"/>
+    <float name="thickness" value="-1"/></bsdf>
+</scene>)");
+    const auto f = failure_of([&] { (void)load_mitsuba(dir / "bad.xml"); });
+    CHECK(contains(f.message, "bad.xml:3"));
+    CHECK(contains(f.message, "thickness"));
+}
+
+TEST_CASE("Mitsuba XML: etoile keeps its own materials and its concrete ground") {
+    const LoadedScene loaded = load_mitsuba(fs::path(WONDER_DATA_DIR) / "sionna-etoile/etoile.xml");
+    CHECK(loaded.report.warnings.empty());
+    CHECK(loaded.scene.ground_material == Material::concrete);
+    CHECK(loaded.scene.thickness[static_cast<std::size_t>(Material::marble)] ==
+          doctest::Approx(0.1));
+}

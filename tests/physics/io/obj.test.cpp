@@ -94,3 +94,27 @@ f -3 -2 -1
     write_text(dir / "nofaces.obj", "v 0 0 0\n");
     CHECK(failure_of([&] { (void)load_obj(dir / "nofaces.obj"); }).code == ErrorCode::parse_error);
 }
+
+TEST_CASE("OBJ: a usemtl name that names no material warns, and its faces take the height rule") {
+    TempDir dir("obj-materials");
+    write_text(dir / "two.obj", R"(o tower
+usemtl unobtainium
+v 0 0 0
+v 10 0 0
+v 10 10 50
+f 1 2 3
+o hut
+usemtl itu_wood
+v 20 0 0
+v 30 0 0
+v 30 10 5
+f 4 5 6
+)");
+    const LoadedScene loaded = load_obj(dir / "two.obj");
+    REQUIRE(loaded.report.warnings.size() == 1);
+    CHECK(contains(loaded.report.warnings[0], "two.obj"));
+    CHECK(contains(loaded.report.warnings[0], "unobtainium"));
+    CHECK(contains(loaded.report.warnings[0], "1 group"));
+    CHECK(loaded.scene.mesh.triangle_material[0] == Material::metal);  // 50 m
+    CHECK(loaded.scene.mesh.triangle_material[1] == Material::wood);
+}

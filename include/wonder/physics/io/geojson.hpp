@@ -32,6 +32,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -357,6 +358,8 @@ inline std::optional<std::string> footprint_crossing(const Building& b) {
         std::vector<std::string> bad_levels;
         std::vector<std::string> defaulted;
         std::vector<std::string> skipped;
+        // building:material values that name no known material, and how many buildings had each.
+        std::map<std::string, std::size_t> unknown_tags;
         for (const auto& r : raws) {
             const std::string label =
                 "feature " + std::to_string(r.feature) + " ('" + r.name + "')";
@@ -448,6 +451,9 @@ inline std::optional<std::string> footprint_crossing(const Building& b) {
             b.material = Material::unknown;
             if (const auto* m = tag("building:material"); m != nullptr && m->is_string()) {
                 b.material = material_from_name(m->get<std::string>());
+                if (b.material == Material::unknown) {
+                    ++unknown_tags[m->get<std::string>()];
+                }
             }
             if (b.material == Material::unknown) {
                 b.material = material_for_height(b.height);
@@ -481,6 +487,13 @@ inline std::optional<std::string> footprint_crossing(const Building& b) {
             report.warnings.push_back(
                 source + ": " + std::to_string(skipped.size()) +
                 " self-intersecting footprints were skipped: " + detail::examples(skipped));
+        }
+        for (const auto& [value, count] : unknown_tags) {
+            report.warnings.push_back(
+                std::string(source) + ": building:material '" + value +
+                "' is not an ITU-R P.2040 name (" + std::to_string(count) + " building" +
+                (count == 1 ? "" : "s") +
+                "); they take the height rule (concrete <= 15 m, glass <= 40 m, metal above)");
         }
         const Point2 centre = options.grid_centre.value_or(Point2{0.0, 0.0});
         ServiceGrid grid = make_grid(centre[0], centre[1], options.grid_size, options.cell,

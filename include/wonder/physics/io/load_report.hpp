@@ -89,8 +89,10 @@ struct LoadReport {
     double max_height = 0.0;        //!< tallest roof above ground_z
     double ground_z = 0.0;          //!< height of the ground plane in the scene frame
     double padded_share = 0.0;      //!< share of the window outside the file's data's xy box
-    //! What may be wrong with the scene although it loaded; each names the file and the part,
-    //! feature or value concerned.
+    //! What may be wrong with the scene although it loaded, or what a user should know about
+    //! how the file was read (an unknown material name and what its faces got instead, ...);
+    //! each names the file and the part, feature or value concerned. The loaders never print;
+    //! the programs do.
     std::vector<std::string> warnings;
 };
 

@@ -68,6 +68,7 @@ struct MeshPart {
     std::string name;          //!< the part's name in the file
     std::vector<Vec3> points;  //!< vertices in file coordinates until place_parts
     TriangleMesh mesh;         //!< triangles and materials; vertices after place_parts
+    bool material_filled = false;  //!< fill_unknown_materials gave it the height rule
 
     //! Appends a vertex in file coordinates and returns its index.
     std::uint32_t add_point(Vec3 p) {

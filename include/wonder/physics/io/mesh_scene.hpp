@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -69,6 +70,16 @@ inline Scene finish_mesh_scene(std::string name,
     const double ground_z = zmin;
     Scene scene;
     scene.name = std::move(name);
+    // The ground plane answers with the material of the first ground part, when it names one.
+    Material ground_material = Material::ground;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+        if (is_ground[i] != 0 && !parts[i].material_filled &&
+            !parts[i].mesh.triangle_material.empty() &&
+            parts[i].mesh.triangle_material.front() != Material::unknown) {
+            ground_material = parts[i].mesh.triangle_material.front();
+            break;
+        }
+    }
     TriangleMesh mesh;
     std::vector<Building> buildings;
     for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -105,7 +116,9 @@ inline Scene finish_mesh_scene(std::string name,
         }
         b.material = kept.triangle_material.front();
         buildings.push_back(std::move(b));
+        const std::size_t first = mesh.size();
         mesh.append(kept);
+        mesh.set_building(first, static_cast<std::uint32_t>(buildings.size() - 1));
     }
     // Drop unused vertices so the mesh handed to Embree is compact.
     {
@@ -124,6 +137,7 @@ inline Scene finish_mesh_scene(std::string name,
             }
             compact.add_triangle(tri[0], tri[1], tri[2], mesh.triangle_material[t]);
         }
+        compact.triangle_building = std::move(mesh.triangle_building);
         mesh = std::move(compact);
     }
     const Bounds3 box = report.ground_found ? ground_box : all;
@@ -141,6 +155,7 @@ inline Scene finish_mesh_scene(std::string name,
                                              : Point2{grid.origin_x, grid.origin_y};
     scene = scene_from_mesh(scene.name, std::move(mesh), std::move(grid), hint, ground_z,
                             std::move(buildings));
+    scene.ground_material = ground_material;
     scene.gateway = boundary_gateway(scene.grid, hint);
     report.buildings = scene.buildings.size();
     report.triangles = scene.mesh.size();
@@ -171,8 +186,27 @@ inline std::size_t fill_unknown_materials(std::vector<MeshPart>& parts) {
             }
         }
         filled += any ? 1 : 0;
+        p.material_filled = p.material_filled || any;
     }
     return filled;
+}
+
+//! Material names a file used that name no known material, with how many parts used each.
+using UnknownMaterialNames = std::map<std::string, std::size_t>;
+
+//! One warning per unknown material name of `names`: the faces that named it took the height
+//! rule (fill_unknown_materials) instead of silently becoming concrete.
+inline void warn_unknown_materials(LoadReport& report,
+                                   const UnknownMaterialNames& names,
+                                   const char* part_kind) {
+    for (const auto& [name, count] : names) {
+        report.warnings.push_back(
+            report.path + ": " +
+            (name.empty() ? std::string("no material named")
+                          : "material '" + name + "' is not an ITU-R P.2040 name") +
+            " (" + std::to_string(count) + " " + part_kind + (count == 1 ? "" : "s") +
+            "); its faces take the height rule (concrete <= 15 m, glass <= 40 m, metal above)");
+    }
 }
 
 }  // namespace detail

@@ -8,9 +8,12 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -152,7 +155,7 @@ inline void apply_affine(MeshPart& part, const Affine& m) {
 }
 
 //! Material of a Mitsuba bsdf: its <string name="type"> (searched in nested bsdfs too, as in
-//! twosided wrappers), else its id.
+//! twosided wrappers), else its id; unknown when neither names a known material.
 inline Material mitsuba_material(const pugi::xml_node& bsdf) {
     const auto type = bsdf.find_node([](const pugi::xml_node& n) {
         return std::strcmp(n.name(), "string") == 0 &&
@@ -165,6 +168,42 @@ inline Material mitsuba_material(const pugi::xml_node& bsdf) {
         }
     }
     return material_from_name(bsdf.attribute("id").value());
+}
+
+//! A bsdf's name for reports: its type string when it has one, else its id.
+inline std::string mitsuba_material_name(const pugi::xml_node& bsdf) {
+    const auto type = bsdf.find_node([](const pugi::xml_node& n) {
+        return std::strcmp(n.name(), "string") == 0 &&
+               std::strcmp(n.attribute("name").value(), "type") == 0;
+    });
+    std::string name = bsdf.attribute("id").value();
+    if (type) {
+        name += std::string(name.empty() ? "" : " ") + "(type '" + type.attribute("value").value() +
+                "')";
+    }
+    return name;
+}
+
+//! The slab thickness a bsdf gives (<float name="thickness">, Sionna RT's radio materials),
+//! searched in nested bsdfs too; nothing when it gives none. Throws wonder::Error naming the
+//! file and line on a value that is not a positive finite number.
+inline std::optional<double> mitsuba_thickness(const pugi::xml_node& bsdf,
+                                               const std::string& file,
+                                               std::string_view text) {
+    const auto node = bsdf.find_node([](const pugi::xml_node& n) {
+        return std::strcmp(n.name(), "float") == 0 &&
+               std::strcmp(n.attribute("name").value(), "thickness") == 0;
+    });
+    if (!node) {
+        return std::nullopt;
+    }
+    const auto v = parse_double(node.attribute("value").value());
+    if (!v || !(*v > 0.0)) {
+        wonder::detail::fail(ErrorCode::parse_error, file, ":", line_of(text, node.offset_debug()),
+                             ": bsdf '", bsdf.attribute("id").value(), "' thickness \"",
+                             node.attribute("value").value(), "\" is not a positive number");
+    }
+    return *v;
 }
 
 }  // namespace detail
@@ -196,10 +235,36 @@ inline Material mitsuba_material(const pugi::xml_node& bsdf) {
         wonder::detail::fail(ErrorCode::parse_error, report.path,
                              ": not a Mitsuba scene (no <scene> root element)");
     }
-    std::map<std::string, Material> bsdfs;
+    // Each bsdf: its material, its name for reports and its thickness, if it gives one.
+    struct Bsdf {
+        Material material = Material::unknown;
+        std::string name;
+        std::optional<double> thickness;
+    };
+    std::map<std::string, Bsdf> bsdfs;
     for (const auto& bsdf : scene.children("bsdf")) {
-        bsdfs[bsdf.attribute("id").value()] = detail::mitsuba_material(bsdf);
+        bsdfs[bsdf.attribute("id").value()] = {detail::mitsuba_material(bsdf),
+                                               detail::mitsuba_material_name(bsdf),
+                                               detail::mitsuba_thickness(bsdf, report.path, text)};
     }
+    detail::UnknownMaterialNames unknown;
+    // Thickness per material as the file gives it, and the bsdf that gave it first.
+    std::map<Material, std::pair<double, std::string>> thickness;
+    const auto use_bsdf = [&](const Bsdf& b) {
+        if (b.material == Material::unknown) {
+            ++unknown[b.name];
+        } else if (b.thickness) {
+            const auto [it, inserted] =
+                thickness.emplace(b.material, std::pair{*b.thickness, b.name});
+            if (!inserted && it->second.first != *b.thickness) {
+                report.warnings.push_back(
+                    report.path + ": bsdf " + b.name + " gives " + to_string(b.material) +
+                    " a thickness of " + std::to_string(*b.thickness) + " m, but bsdf " +
+                    it->second.second + " gave " + std::to_string(it->second.first) + " m; every " +
+                    to_string(b.material) + " face uses the first");
+            }
+        }
+    };
     std::vector<detail::MeshPart> parts;
     const auto base = path.parent_path();
     for (const auto& shape : scene.children("shape")) {
@@ -223,9 +288,15 @@ inline Material mitsuba_material(const pugi::xml_node& bsdf) {
                                      id, "' references undefined bsdf '",
                                      ref.attribute("id").value(), "'");
             }
-            material = found->second;
+            material = found->second.material;
+            use_bsdf(found->second);
         } else if (const auto nested = shape.child("bsdf")) {
-            material = detail::mitsuba_material(nested);
+            const Bsdf b{detail::mitsuba_material(nested), detail::mitsuba_material_name(nested),
+                         detail::mitsuba_thickness(nested, report.path, text)};
+            material = b.material;
+            use_bsdf(b);
+        } else {
+            ++unknown[""];
         }
         if (material == Material::unknown) {
             ++report.unknown_materials;
@@ -262,7 +333,14 @@ inline Material mitsuba_material(const pugi::xml_node& bsdf) {
                              ": the scene has no ply or obj shapes");
     }
     detail::place_parts(parts, options, report);
+    // Shapes whose bsdf names no known material take the height rule, with a warning, rather
+    // than silently becoming concrete.
+    (void)detail::fill_unknown_materials(parts);
+    detail::warn_unknown_materials(report, unknown, "shape");
     out.scene = detail::finish_mesh_scene(path.stem().string(), std::move(parts), options, report);
+    for (const auto& [material, value] : thickness) {
+        out.scene.thickness[static_cast<std::size_t>(material)] = value.first;
+    }
     return out;
 }
 

@@ -4,6 +4,7 @@
 #ifndef WONDER_PHYSICS_IO_OBJ_HPP
 #define WONDER_PHYSICS_IO_OBJ_HPP
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -23,7 +24,10 @@ namespace wonder::physics {
 namespace detail {
 
 //! OBJ parts: one per `o`/`g` group; `usemtl` sets the material of the faces that follow.
-inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
+//! `usemtl` names that name no known material are counted in `unknown` (per name, the parts
+//! with faces under it) when given.
+inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path,
+                                            UnknownMaterialNames* unknown = nullptr) {
     const std::string data = read_file(path);
     const std::string name = path.string();
     std::vector<Vec3> vertices;  // double: geo-referenced files are recentred before float
@@ -38,6 +42,10 @@ inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
     };
     std::vector<Face> faces;
     Material material = Material::unknown;
+    std::string material_name;
+    bool named = false;  // a usemtl statement was seen
+    // (part, name) pairs already counted in `unknown`.
+    std::vector<std::pair<std::size_t, std::string>> counted;
     std::size_t faces_in_part = 0;
     for_each_line(data, [&](std::string_view line, std::size_t line_no) {
         const auto hash = line.find('#');
@@ -86,6 +94,13 @@ inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
                 idx.push_back(i);
             }
             ++faces_in_part;
+            if (unknown != nullptr && named && material == Material::unknown) {
+                const std::pair<std::size_t, std::string> key{parts.size() - 1, material_name};
+                if (std::find(counted.begin(), counted.end(), key) == counted.end()) {
+                    counted.push_back(key);
+                    ++(*unknown)[material_name];
+                }
+            }
             for (std::size_t k = 1; k + 1 < idx.size(); ++k) {
                 faces.push_back(
                     {parts.size() - 1, {idx[0], idx[k], idx[k + 1]}, material, line_no});
@@ -93,6 +108,8 @@ inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
         } else if (words[0] == "usemtl") {
             const std::string mtl = words.size() > 1 ? std::string(words[1]) : std::string();
             material = material_from_name(mtl);
+            material_name = mtl;
+            named = true;
         } else if (words[0] == "o" || words[0] == "g") {
             MeshPart part;
             part.name = words.size() > 1 ? std::string(words[1]) : std::string();
@@ -139,13 +156,15 @@ inline std::vector<MeshPart> read_obj_parts(const std::filesystem::path& path) {
     LoadedScene out;
     out.report.path = path.string();
     out.report.format = "obj";
-    auto parts = detail::read_obj_parts(path);
+    detail::UnknownMaterialNames unknown;
+    auto parts = detail::read_obj_parts(path, &unknown);
     for (auto& p : parts) {
         detail::compact_part(p);
     }
     detail::place_parts(parts, options, out.report);
     out.report.shapes = parts.size();
     out.report.unknown_materials = detail::fill_unknown_materials(parts);
+    detail::warn_unknown_materials(out.report, unknown, "group");
     out.scene =
         detail::finish_mesh_scene(path.stem().string(), std::move(parts), options, out.report);
     return out;
