@@ -1,6 +1,7 @@
 // The Embree wrapper against geometry worked out by hand: segments through and past a box,
 // closest hits, wall crossings, packet vs single-ray LoS maps, and the thread pool.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -138,4 +139,47 @@ TEST_CASE("bad meshes are rejected with wonder::Error") {
     CHECK_THROWS_AS(EmbreeScene(nan_vertex, ok, {}), wonder::Error);
     const EmbreeScene fine(vertices, ok, {});
     CHECK(fine.material(0) == Material::unknown);
+}
+
+TEST_CASE("crossings16 finds the surfaces crossings() finds, and stops past its limit") {
+    const Scene scene = testing::small_city(9, 240.0, 4.0);
+    const EmbreeScene tracer(scene.mesh);
+    Rng rng(derive_seed(9, 2));
+    std::vector<Crossing> reference;
+    std::size_t compared = 0;
+    for (int packet = 0; packet < 40; ++packet) {
+        std::array<Segment, 16> segs{};
+        std::array<std::uint8_t, 16> active{};
+        std::array<std::uint8_t, 16> limit{};
+        for (std::size_t k = 0; k < 16; ++k) {
+            segs[k] = {{240.0 * rng.uniform(), 240.0 * rng.uniform(), 1.5},
+                       {240.0 * rng.uniform(), 240.0 * rng.uniform(), 10.0 + 60.0 * rng.uniform()}};
+            active[k] = k % 7 == 3 ? 0 : 1;
+            limit[k] = static_cast<std::uint8_t>(k % 2 == 0 ? 7 : 2);
+        }
+        std::array<CrossingHits, 16> hits{};
+        tracer.crossings16(segs, active, limit, hits);
+        for (std::size_t k = 0; k < 16; ++k) {
+            CAPTURE(packet);
+            CAPTURE(k);
+            if (active[k] == 0) {
+                CHECK(hits[k].count == 0);
+                continue;
+            }
+            tracer.crossings(segs[k], reference);
+            const std::size_t want = std::min<std::size_t>(reference.size(), limit[k] + 1U);
+            CHECK(hits[k].count == want);
+            if (reference.size() <= limit[k]) {
+                // Every crossing found, at the same places (in units of the segment).
+                const double length = norm(segs[k].to - segs[k].from);
+                std::vector<double> got(hits[k].t.begin(), hits[k].t.begin() + hits[k].count);
+                std::sort(got.begin(), got.end());
+                for (std::size_t i = 0; i < reference.size(); ++i) {
+                    CHECK(got[i] * length == doctest::Approx(reference[i].distance).epsilon(1e-4));
+                }
+                ++compared;
+            }
+        }
+    }
+    CHECK(compared > 200);
 }

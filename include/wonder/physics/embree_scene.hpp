@@ -1,7 +1,7 @@
 //! @file embree_scene.hpp
 //! @brief Ray queries over a scene's building mesh with Embree 3: line-of-sight in 16-ray
-//! packets and streams, closest hits (for reflections), wall-crossing counts (for A2A
-//! penetration loss), on a small persistent thread pool.
+//! packets and streams, closest hits (for reflections), the surfaces a segment crosses (for A2A
+//! penetration loss and A2G transmission through walls), on a small persistent thread pool.
 //!
 //! This is the ray-tracing backend behind the A2G gain maps (`eq:ground_service_metrics`) and the
 //! A2A LoS indicator (`eq:a2a_geometry_pathloss`). The ground plane is not in the mesh (scene.hpp
@@ -191,6 +191,15 @@ struct Crossing {
     Material material = Material::unknown;
 };
 
+//! The distinct surfaces one segment of a crossings16 query passes through: how many, and the
+//! first `capacity` of them (triangle and position in units of the segment, unordered).
+struct CrossingHits {
+    static constexpr std::size_t capacity = 8;  //!< crossings recorded per segment
+    std::uint8_t count = 0;  //!< distinct crossings found; limit + 1 means "more than limit"
+    std::array<std::uint32_t, capacity> triangle{};
+    std::array<float, capacity> t{};
+};
+
 //! How a LoS map traces its rays (the packet mode is the production path; single is the
 //! baseline the benchmark compares against).
 enum class LosMode : std::uint8_t {
@@ -261,8 +270,12 @@ public:
         scene_ = rtcNewScene(device_);
         check("rtcNewScene");
         // Robust traversal: rays through shared edges are never lost, which the wall-crossing
-        // counts of A2A links rely on.
-        rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+        // counts of A2A links rely on. The context filter lets crossings16 see every surface a
+        // segment passes through in one traversal; queries without a filter in their context
+        // are not slowed by it (bench/radio_field.bench.cpp, LoS rows).
+        rtcSetSceneFlags(scene_,
+                         static_cast<RTCSceneFlags>(RTC_SCENE_FLAG_ROBUST |
+                                                    RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));
         rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
         triangle_count_ = triangles.size();
         if (!triangles.empty()) {
@@ -358,6 +371,55 @@ public:
         for (std::size_t k = 0; k < segments.size(); ++k) {
             blocked[k] = (valid[k] != 0 && rays.tfar[k] < 0.0F) ? 1 : 0;
         }
+    }
+
+    //! The surfaces each of up to 16 segments passes through, in one packet traversal
+    //! (rtcOccluded16 with a filter that records and rejects every hit): for lane k,
+    //! out[k].count distinct crossings strictly between the ends (hits closer than 1 mm along
+    //! the segment count once: a ray through a shared edge or a doubled wall), recorded in
+    //! out[k].triangle and out[k].t. A lane stops as soon as it has found more than limit[k]
+    //! crossings (count = limit[k] + 1), which bounds the work on paths that will be dropped.
+    //! Lanes with active[k] == 0 are skipped and get count 0; limit[k] must be below
+    //! CrossingHits::capacity.
+    void crossings16(std::span<const Segment> segments,
+                     std::span<const std::uint8_t> active,
+                     std::span<const std::uint8_t> limit,
+                     std::span<CrossingHits> out) const noexcept {
+        WONDER_ASSERT(segments.size() <= 16 && active.size() >= segments.size() &&
+                          limit.size() >= segments.size() && out.size() >= segments.size(),
+                      "a packet holds at most 16 segments");
+        alignas(64) int valid[16];
+        alignas(64) RTCRay16 rays;
+        CrossingContext context;
+        rtcInitIntersectContext(&context.base);
+        context.base.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        context.base.filter = &crossing_filter;
+        context.hits = out.data();
+        for (std::size_t k = 0; k < 16; ++k) {
+            const bool on = k < segments.size() && active[k] != 0;
+            valid[k] = on ? -1 : 0;
+            const Segment s = on ? segments[k] : Segment{};
+            const Vec3 d = s.to - s.from;
+            const double length = norm(d);
+            rays.org_x[k] = static_cast<float>(s.from.x);
+            rays.org_y[k] = static_cast<float>(s.from.y);
+            rays.org_z[k] = static_cast<float>(s.from.z);
+            rays.dir_x[k] = static_cast<float>(d.x);
+            rays.dir_y[k] = static_cast<float>(d.y);
+            rays.dir_z[k] = static_cast<float>(d.z);
+            rays.tnear[k] = static_cast<float>(segment_margin);
+            rays.tfar[k] = static_cast<float>(1.0 - segment_margin);
+            rays.time[k] = 0.0F;
+            rays.mask[k] = 0xFFFFFFFFU;
+            rays.id[k] = static_cast<unsigned>(k);
+            rays.flags[k] = 0;
+            context.limit[k] = on ? limit[k] : 0;
+            context.merge[k] = length > 0.0 ? static_cast<float>(1e-3 / length) : 0.0F;
+            if (k < out.size()) {
+                out[k].count = 0;
+            }
+        }
+        rtcOccluded16(valid, scene_, &context.base, &rays);
     }
 
     //! Occlusion of any number of segments: blocked[k] = 1 when segment k is occluded. The
@@ -523,6 +585,47 @@ public:
     }
 
 private:
+    // The intersect context of crossings16: Embree passes it to the filter, which finds the
+    // per-lane state behind it (the context must come first).
+    struct CrossingContext {
+        RTCIntersectContext base;
+        CrossingHits* hits = nullptr;
+        std::array<std::uint8_t, 16> limit{};
+        std::array<float, 16> merge{};
+    };
+
+    // Records each candidate hit of a crossings16 lane and rejects it, so the traversal goes
+    // on, until the lane has more than its limit; that hit is accepted and ends the lane.
+    // During the filter the ray's tfar holds the candidate hit's distance (Embree 3).
+    static void crossing_filter(const RTCFilterFunctionNArguments* args) noexcept {
+        auto* context = reinterpret_cast<CrossingContext*>(args->context);
+        for (unsigned i = 0; i < args->N; ++i) {
+            if (args->valid[i] != -1) {
+                continue;
+            }
+            const unsigned lane = RTCRayN_id(args->ray, args->N, i);
+            const float t = RTCRayN_tfar(args->ray, args->N, i);
+            CrossingHits& h = context->hits[lane];
+            const std::size_t stored = std::min<std::size_t>(h.count, CrossingHits::capacity);
+            bool seen = false;
+            for (std::size_t k = 0; k < stored; ++k) {
+                seen = seen || std::abs(h.t[k] - t) <= context->merge[lane];
+            }
+            if (seen) {
+                args->valid[i] = 0;
+                continue;
+            }
+            if (h.count < CrossingHits::capacity) {
+                h.t[h.count] = t;
+                h.triangle[h.count] = RTCHitN_primID(args->hit, args->N, i);
+            }
+            ++h.count;
+            if (h.count <= context->limit[lane]) {
+                args->valid[i] = 0;  // reject: keep looking for the next surface
+            }
+        }
+    }
+
     static RTCRay make_ray(const Segment& s) noexcept {
         const Vec3 d = s.to - s.from;
         RTCRay ray{};
