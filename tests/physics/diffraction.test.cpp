@@ -1,7 +1,7 @@
 // Knife-edge diffraction against published and independent numbers: J(nu) at the values of
 // ITU-R P.526 eq. 31 (propagation-facts.md) and near the exact Fresnel-Kirchhoff integral
 // computed here, nu from the path geometry, a two-edge and a three-edge Deygout profile worked
-// out here, and the roof-edge profile against a plain cell-by-cell traversal.
+// out here, and the radial roof-edge profile against a walk along each receiver's own line.
 //
 // Tolerances: the published J values have three decimals, so J is checked to 1e-3 dB; the
 // Deygout profiles are the library against the same P.526 formulas evaluated independently
@@ -195,9 +195,9 @@ TEST_CASE("three edges: the principal edge and the strongest edge of each sub-pa
               .epsilon(1e-12));
 }
 
-TEST_CASE("roof edges equal a plain traversal of every cell, with the clear stretches skipped") {
-    // Reference: Amanatides-Woo through every cell, a step at every roof change, filtered by
-    // the same clearance rule.
+TEST_CASE("radial roof edges equal a walk along each receiver's own line but at corners") {
+    // Reference: Amanatides-Woo from the receiver through every cell of its own line, a step
+    // at every roof change, filtered by the same clearance rule.
     const auto reference = [](const ServiceGrid& g, double x0, double y0, double z0, double x1,
                               double y1, double z1, double clearance) {
         std::vector<PlanePoint> out;
@@ -246,33 +246,61 @@ TEST_CASE("roof edges equal a plain traversal of every cell, with the clear stre
     const std::uint64_t seed = 21;
     CAPTURE(seed);
     const Scene scene = testing::small_city(seed, 240.0, 2.0);
-    const RoofProfile profile(scene.grid, 0.0);
     Rng rng(derive_seed(seed, 4));
     std::vector<PlanePoint> got;
-    std::size_t total = 0;
-    for (int i = 0; i < 400; ++i) {
-        const double x0 = 1.0 + 238.0 * rng.uniform();
-        const double y0 = 1.0 + 238.0 * rng.uniform();
-        const double x1 = 1.0 + 238.0 * rng.uniform();
-        const double y1 = 1.0 + 238.0 * rng.uniform();
-        const double z1 = 20.0 + 80.0 * rng.uniform();
-        const double clearance = i % 2 == 0 ? 1.5 : 1e9;
-        CAPTURE(i);
-        profile.edges(x0, y0, 1.5, x1, y1, z1, clearance, got);
-        const auto want = reference(scene.grid, x0, y0, 1.5, x1, y1, z1, clearance);
-        REQUIRE(got.size() == want.size());
-        for (std::size_t k = 0; k < got.size(); ++k) {
-            CHECK(got[k].s == doctest::Approx(want[k].s).epsilon(1e-9));
-            CHECK(got[k].z == want[k].z);
+    std::size_t cells = 0;
+    std::size_t same = 0;
+    std::size_t edges = 0;
+    for (int trial = 0; trial < 3; ++trial) {
+        const double tx = 5.0 + 230.0 * rng.uniform();
+        const double ty = 5.0 + 230.0 * rng.uniform();
+        const double tz = 40.0 + 60.0 * rng.uniform();
+        RadialProfile radial;
+        radial.build(scene.grid, 0.0, tx, ty, [](std::size_t n, auto&& body) {
+            for (std::size_t i = 0; i < n; ++i) {
+                body(i);
+            }
+        });
+        REQUIRE(radial.radials() > 64);
+        for (std::size_t iy = 0; iy < scene.grid.ny; ++iy) {
+            for (std::size_t ix = 0; ix < scene.grid.nx; ++ix) {
+                if (!scene.grid.is_service(ix, iy)) {
+                    continue;
+                }
+                const auto c = scene.grid.cell_centre(ix, iy);
+                const double clearance = (ix + iy) % 2 == 0 ? 1.5 : 1e9;
+                radial.edges(c[0], c[1], 1.5, tz, clearance, got);
+                const auto want = reference(scene.grid, c[0], c[1], 1.5, tx, ty, tz, clearance);
+                std::sort(got.begin(), got.end(),
+                          [](const PlanePoint& a, const PlanePoint& b) { return a.s < b.s; });
+                bool match = got.size() == want.size();
+                for (std::size_t k = 0; match && k < got.size(); ++k) {
+                    match = std::abs(got[k].s - want[k].s) < 1e-3 && got[k].z == want[k].z;
+                }
+                ++cells;
+                same += match ? 1U : 0U;
+                edges += want.size();
+            }
         }
-        total += got.size();
     }
-    CHECK(total > 400);  // the paths cross buildings
-    // A box building 10 m tall from x = 40 to 60 on a level grid: its two walls, exactly.
+    CAPTURE(cells);
+    CAPTURE(same);
+    CHECK(edges > cells);  // the paths cross buildings
+    // The radial and the receiver's line pass different sides of a building corner only for
+    // receivers whose line runs within a quarter cell of one.
+    CHECK(static_cast<double>(same) >= 0.97 * static_cast<double>(cells));
+    // A box building 10 m tall from x = 40 to 60: its two walls, exactly, seen from the west.
     const Scene box = testing::square_scene({testing::box(40, 0, 60, 100, 10, Material::concrete)});
-    const RoofProfile one(box.grid, 0.0);
-    one.edges(11.0, 51.0, 1.5, 91.0, 51.0, 70.0, 1e9, got);
+    RadialProfile one;
+    one.build(box.grid, 0.0, 91.0, 51.0, [](std::size_t n, auto&& body) {
+        for (std::size_t i = 0; i < n; ++i) {
+            body(i);
+        }
+    });
+    one.edges(11.0, 51.0, 1.5, 70.0, 1e9, got);
     REQUIRE(got.size() == 2);
+    std::sort(got.begin(), got.end(),
+              [](const PlanePoint& a, const PlanePoint& b) { return a.s < b.s; });
     CHECK(got[0].s == doctest::Approx(29.0));
     CHECK(got[1].s == doctest::Approx(49.0));
     CHECK(got[0].z == 10.0);

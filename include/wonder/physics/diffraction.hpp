@@ -30,6 +30,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <vector>
 
@@ -163,246 +164,217 @@ inline std::size_t principal_edge(std::span<const PlanePoint> edges,
     return out;
 }
 
-//! The rooftop edges of paths over a grid's roof raster (ServiceGrid::roof_height), with a
-//! pyramid of block maxima that lets a walk skip the stretches where a path runs clear above
-//! every roof.
+//! The rooftop edges of every path from one transmitter, read from the grid's roof raster
+//! (ServiceGrid::roof_height) along radials.
 //!
 //! The candidate edges of a path are every step of the roof height along its horizontal line,
-//! at the cell boundary where it happens, with the height of the higher side (ground_z + roof).
-//! A flat roof thus gives its two edges and no points in between, so one building is at most
-//! two knife edges. Cells are visited in order from the path's first end (Amanatides-Woo
-//! traversal), crossing runs of one roof height in jumps as long as the distance to the
-//! nearest cell of another height allows. An edge more than `clearance` below the path cannot reach
-//! nu > -0.78 on the path or on any sub-path towards an edge above it (which runs higher still), so
-//! it is not listed; and a block of 4, 16 or 64 cells a side whose tallest roof lies that far below
-//! the path from where the path is to where it leaves the block is crossed in one step. The walk
-//! resumes beyond it with the roof of the block's last cell on the line, so the list is exactly
-//! the one a walk through every cell gives.
-class RoofProfile {
+//! at the grid line where it happens, with the height of the higher side (ground_z + roof). A
+//! flat roof thus gives its two edges and no points in between, so one building is at most two
+//! knife edges. All paths of a gain map end at the same transmitter, so the raster is walked
+//! once per map, along radials from the transmitter spaced at most half a cell apart where
+//! they leave the grid (Amanatides-Woo traversal), and a receiver's path takes the steps of
+//! the radial nearest to it, placed where its own line crosses the same grid lines. That is
+//! exactly the walk along the receiver's own line wherever the two lines cross the same cells;
+//! they differ only where a grid vertex lies between them (a building corner within a quarter
+//! cell of the path). An edge more than `clearance` below the path cannot reach nu > -0.78 on
+//! it or on any sub-path towards an edge above it (which runs higher still) and is not listed.
+class RadialProfile {
 public:
-    RoofProfile() = default;
-    //! Indexes `grid`'s roof raster (which must outlive this) over a ground at ground_z.
-    RoofProfile(const ServiceGrid& grid, double ground_z) : grid_(&grid), ground_z_(ground_z) {
-        if (grid.roof_height.size() != grid.cell_count() || grid.cell_count() == 0) {
-            grid_ = nullptr;
+    RadialProfile() = default;
+
+    //! The radials of transmitter (tx_x, tx_y) over `grid` (which must outlive this), the ground
+    //! at ground_z; built in parallel with `run(count, body)` (a parallel_for; body(i) writes
+    //! only radial i's part).
+    template <class ParallelFor>
+    void build(
+        const ServiceGrid& grid, double ground_z, double tx_x, double tx_y, ParallelFor&& run) {
+        grid_ = &grid;
+        ground_z_ = ground_z;
+        tx_x_ = tx_x;
+        tx_y_ = tx_y;
+        radials_ = 0;
+        if (grid.roof_height.size() != grid.cell_count() || grid.cell_count() == 0 ||
+            !std::isfinite(tx_x) || !std::isfinite(tx_y)) {
             return;
         }
-        // Chessboard distance (in cells, capped) from every cell to the nearest cell of another
-        // roof height or off the grid: two chamfer passes from the cells that border one.
-        const std::size_t nx = grid.nx;
-        const std::size_t ny = grid.ny;
-        constexpr std::uint8_t far = 255;
-        same_.assign(nx * ny, far);
-        const auto roof = [&](std::size_t ix, std::size_t iy) {
-            return grid.roof_height[iy * nx + ix];
-        };
-        for (std::size_t iy = 0; iy < ny; ++iy) {
-            for (std::size_t ix = 0; ix < nx; ++ix) {
-                bool border = ix == 0 || iy == 0 || ix + 1 == nx || iy + 1 == ny;
-                for (std::size_t jy = iy == 0 ? 0 : iy - 1; !border && jy <= iy + 1 && jy < ny;
-                     ++jy) {
-                    for (std::size_t jx = ix == 0 ? 0 : ix - 1; jx <= ix + 1 && jx < nx; ++jx) {
-                        border = border || roof(jx, jy) != roof(ix, iy);
-                    }
-                }
-                if (border) {
-                    same_[iy * nx + ix] = 1;
-                }
+        // The farthest grid corner sets the count: half a cell apart there.
+        double reach = 0.0;
+        for (const double cx : {grid.origin_x, grid.origin_x + grid.width()}) {
+            for (const double cy : {grid.origin_y, grid.origin_y + grid.depth()}) {
+                reach = std::max(reach, std::hypot(cx - tx_x, cy - tx_y));
             }
         }
-        const auto relax = [&](std::size_t i, std::size_t j) {
-            same_[i] = std::min<std::uint8_t>(
-                same_[i], static_cast<std::uint8_t>(std::min<int>(same_[j] + 1, far)));
-        };
-        for (std::size_t iy = 0; iy < ny; ++iy) {
-            for (std::size_t ix = 0; ix < nx; ++ix) {
-                const std::size_t i = iy * nx + ix;
-                if (ix > 0) {
-                    relax(i, i - 1);
-                }
-                if (iy > 0) {
-                    relax(i, i - nx);
-                    if (ix > 0) {
-                        relax(i, i - nx - 1);
-                    }
-                    if (ix + 1 < nx) {
-                        relax(i, i - nx + 1);
-                    }
-                }
-            }
+        radials_ = std::max<std::size_t>(
+            64, static_cast<std::size_t>(
+                    std::ceil(2.0 * std::numbers::pi * reach / (0.5 * grid.cell))));
+        per_radial_.assign(radials_, {});
+        run(radials_, [this](std::size_t b) { walk(b, per_radial_[b]); });
+        start_.assign(radials_ + 1, 0);
+        for (std::size_t b = 0; b < radials_; ++b) {
+            start_[b + 1] = start_[b] + static_cast<std::uint32_t>(per_radial_[b].size());
         }
-        for (std::size_t iy = ny; iy-- > 0;) {
-            for (std::size_t ix = nx; ix-- > 0;) {
-                const std::size_t i = iy * nx + ix;
-                if (ix + 1 < nx) {
-                    relax(i, i + 1);
-                }
-                if (iy + 1 < ny) {
-                    relax(i, i + nx);
-                    if (ix + 1 < nx) {
-                        relax(i, i + nx + 1);
-                    }
-                    if (ix > 0) {
-                        relax(i, i + nx - 1);
-                    }
-                }
-            }
+        steps_.resize(start_.back());
+        for (std::size_t b = 0; b < radials_; ++b) {
+            std::copy(per_radial_[b].begin(), per_radial_[b].end(), steps_.begin() + start_[b]);
         }
-        for (std::size_t level = 0; level < levels; ++level) {
-            const std::size_t size = std::size_t{4} << (2 * level);  // 4, 16, 64 cells
-            Level& l = level_[level];
-            l.size = size;
-            l.nx = (grid.nx + size - 1) / size;
-            l.ny = (grid.ny + size - 1) / size;
-            l.top.assign(l.nx * l.ny, 0.0F);
-            for (std::size_t iy = 0; iy < grid.ny; ++iy) {
-                for (std::size_t ix = 0; ix < grid.nx; ++ix) {
-                    float& t = l.top[(iy / size) * l.nx + ix / size];
-                    t = std::max(t, grid.roof_height[iy * grid.nx + ix]);
-                }
+    }
+
+    //! The candidate edges (s from the receiver, height) of the path from the receiver (x, y,
+    //! z) to the transmitter at height tx_z that lie less than `clearance` metres below it;
+    //! `out` is cleared first.
+    void edges(double x,
+               double y,
+               double z,
+               double tx_z,
+               double clearance,
+               std::vector<PlanePoint>& out) const {
+        out.clear();
+        if (radials_ == 0) {
+            return;
+        }
+        const double dx = x - tx_x_;
+        const double dy = y - tx_y_;
+        const double reach = std::hypot(dx, dy);
+        if (!(reach > 0.0)) {
+            return;
+        }
+        double angle = std::atan2(dy, dx);
+        if (angle < 0.0) {
+            angle += 2.0 * std::numbers::pi;
+        }
+        const auto b = static_cast<std::size_t>(std::lround(angle / (2.0 * std::numbers::pi) *
+                                                            static_cast<double>(radials_))) %
+                       radials_;
+        const double ux = dx / reach;
+        const double uy = dy / reach;
+        const double rise = (tx_z - z) / reach;  // height gained per metre towards the UAV
+        const ServiceGrid& g = *grid_;
+        for (std::uint32_t k = start_[b]; k < start_[b + 1]; ++k) {
+            const Step& step = steps_[k];
+            if (!(step.r < reach)) {
+                break;  // radials list their steps outwards
+            }
+            // Where this path crosses the step's grid line.
+            const double u = step.vertical ? ux : uy;
+            if (std::abs(u) < 1e-12) {
+                continue;
+            }
+            const double line = step.vertical
+                                    ? g.origin_x + static_cast<double>(step.line) * g.cell - tx_x_
+                                    : g.origin_y + static_cast<double>(step.line) * g.cell - tx_y_;
+            const double r = line / u;
+            if (!(r > 0.0 && r < reach)) {
+                continue;
+            }
+            const double s = reach - r;
+            const double top = static_cast<double>(step.z);
+            if (top > z + rise * s - clearance) {
+                out.push_back({s, top});
             }
         }
     }
 
-    //! The candidate edges (s from (x0, y0), height) of the path from (x0, y0, z0) to (x1, y1,
-    //! z1) that lie less than `clearance` metres below it; `out` is cleared first. Nothing when
-    //! the first end is outside the grid.
-    void edges(double x0,
-               double y0,
-               double z0,
-               double x1,
-               double y1,
-               double z1,
-               double clearance,
-               std::vector<PlanePoint>& out) const {
-        out.clear();
-        if (grid_ == nullptr) {
-            return;
-        }
+    //! Number of radials of the last build.
+    [[nodiscard]] std::size_t radials() const noexcept { return radials_; }
+
+private:
+    // A step of the roof height on a radial: at distance r from the transmitter, on the grid
+    // line x = origin_x + line * cell (vertical) or y = origin_y + line * cell, height z.
+    struct Step {
+        float r = 0.0F;
+        float z = 0.0F;
+        std::uint32_t line = 0;
+        bool vertical = false;
+    };
+
+    void walk(std::size_t b, std::vector<Step>& out) const {
         const ServiceGrid& g = *grid_;
-        const double dx = x1 - x0;
-        const double dy = y1 - y0;
-        const double length = std::hypot(dx, dy);
-        const double fx = (x0 - g.origin_x) / g.cell;
-        const double fy = (y0 - g.origin_y) / g.cell;
-        const double nxd = static_cast<double>(g.nx);
-        const double nyd = static_cast<double>(g.ny);
-        if (!(length > 0.0) || !(fx >= 0.0 && fy >= 0.0 && fx < nxd && fy < nyd)) {
-            return;
-        }
-        // Everything below in cell units: position fx + vx * s, fy + vy * s for s in metres.
-        const double vx = dx / length / g.cell;
-        const double vy = dy / length / g.cell;
-        const double rise = (z1 - z0) / length;
+        const double angle =
+            2.0 * std::numbers::pi * static_cast<double>(b) / static_cast<double>(radials_);
+        const double ux = std::cos(angle);
+        const double uy = std::sin(angle);
         constexpr double inf = std::numeric_limits<double>::infinity();
-        const double inv_x = vx != 0.0 ? 1.0 / vx : inf;
-        const double inv_y = vy != 0.0 ? 1.0 / vy : inf;
-        const auto line = [&](double s) {
-            return z0 + rise * s;
-        };
-        // Distance along the line from s to where it leaves the square of 2^shift cells holding
-        // cell (ix, iy).
-        const auto exit = [&](double s, std::ptrdiff_t ix, std::ptrdiff_t iy, std::size_t shift) {
-            const auto bx = static_cast<double>(((ix >> shift) + (vx > 0.0 ? 1 : 0)) << shift);
-            const auto by = static_cast<double>(((iy >> shift) + (vy > 0.0 ? 1 : 0)) << shift);
-            const double px = fx + vx * s;
-            const double py = fy + vy * s;
-            const double tx = vx != 0.0 ? (bx - px) * inv_x : inf;
-            const double ty = vy != 0.0 ? (by - py) * inv_y : inf;
-            return s + std::max(0.0, std::min(tx, ty));
-        };
-        const auto cell_at = [&](double s, std::ptrdiff_t& ix, std::ptrdiff_t& iy) {
-            const double px = fx + vx * s;
-            const double py = fy + vy * s;
-            if (!(px >= 0.0 && py >= 0.0 && px < nxd && py < nyd)) {
-                return false;
+        const auto nx = static_cast<std::ptrdiff_t>(g.nx);
+        const auto ny = static_cast<std::ptrdiff_t>(g.ny);
+        // In cell units; a transmitter outside the grid starts where the radial enters it.
+        double fx = (tx_x_ - g.origin_x) / g.cell;
+        double fy = (tx_y_ - g.origin_y) / g.cell;
+        double start = 0.0;  // metres from the transmitter to the first cell
+        if (!(fx >= 0.0 && fy >= 0.0 && fx < static_cast<double>(g.nx) &&
+              fy < static_cast<double>(g.ny))) {
+            double lo = 0.0;
+            double hi = inf;
+            const auto slab = [&](double f, double u, double size) {
+                if (std::abs(u) < 1e-15) {
+                    return f >= 0.0 && f < size;
+                }
+                double a = (0.0 - f) / u;
+                double c = (size - f) / u;
+                if (a > c) {
+                    std::swap(a, c);
+                }
+                lo = std::max(lo, a);
+                hi = std::min(hi, c);
+                return lo < hi;
+            };
+            if (!slab(fx, ux, static_cast<double>(g.nx)) ||
+                !slab(fy, uy, static_cast<double>(g.ny))) {
+                return;
             }
-            ix = static_cast<std::ptrdiff_t>(px);
-            iy = static_cast<std::ptrdiff_t>(py);
-            return true;
-        };
-        const auto roof_at = [&](std::ptrdiff_t ix, std::ptrdiff_t iy) {
-            return static_cast<double>(
-                g.roof_height[static_cast<std::size_t>(iy) * g.nx + static_cast<std::size_t>(ix)]);
-        };
-        std::ptrdiff_t ix = 0;
-        std::ptrdiff_t iy = 0;
-        (void)cell_at(0.0, ix, iy);
-        double current = roof_at(ix, iy);
-        double s = 0.0;
-        // Each pass moves at least this far, so rounding at a boundary cannot stall the walk.
-        const double min_step = 1e-7 * (1.0 + length);
-        // Per level, the distance up to which the block last found not clear lasts: it is not
-        // tested again before the walk leaves it (a later test could pass as the path rises;
-        // skipping it costs time, never an edge).
-        std::array<double, levels> busy{};
-        busy.fill(-1.0);
-        while (s < length) {
-            // Cross the largest clear block holding the current cell, if there is one.
-            double next = -1.0;
-            for (std::size_t level = levels; level-- > 0;) {
-                if (s < busy[level]) {
-                    continue;
-                }
-                const Level& l = level_[level];
-                const std::size_t shift = 2 * (level + 1);
-                const double top =
-                    ground_z_ + l.top[(static_cast<std::size_t>(iy) >> shift) * l.nx +
-                                      (static_cast<std::size_t>(ix) >> shift)];
-                const double leave = std::min(exit(s, ix, iy, shift), length);
-                if (std::min(line(s), line(leave)) - top > clearance) {
-                    next = leave;
-                    break;
-                }
-                busy[level] = leave;
-            }
-            if (next < 0.0) {
-                const std::uint8_t same =
-                    same_[static_cast<std::size_t>(iy) * g.nx + static_cast<std::size_t>(ix)];
-                if (same >= 2) {
-                    // Every cell within same - 1 of this one has its roof: jump that far (a
-                    // move shorter than that changes neither cell index by more).
-                    next =
-                        std::min(s + (static_cast<double>(same) - 1.0) * g.cell * 0.999999, length);
-                } else {
-                    next = std::min(exit(s, ix, iy, 0), length);  // to the next cell
-                }
+            const double t = lo + 1e-9 * (1.0 + lo);
+            fx += ux * t;
+            fy += uy * t;
+            start = t * g.cell;
+        }
+        auto ix = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(fx), 0, nx - 1);
+        auto iy = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(fy), 0, ny - 1);
+        const std::ptrdiff_t step_x = ux > 0.0 ? 1 : -1;
+        const std::ptrdiff_t step_y = uy > 0.0 ? 1 : -1;
+        const double delta_x = std::abs(ux) > 1e-15 ? g.cell / std::abs(ux) : inf;
+        const double delta_y = std::abs(uy) > 1e-15 ? g.cell / std::abs(uy) : inf;
+        double next_x =
+            std::abs(ux) > 1e-15
+                ? start + ((static_cast<double>(ix) + (ux > 0.0 ? 1.0 : 0.0)) - fx) * g.cell / ux
+                : inf;
+        double next_y =
+            std::abs(uy) > 1e-15
+                ? start + ((static_cast<double>(iy) + (uy > 0.0 ? 1.0 : 0.0)) - fy) * g.cell / uy
+                : inf;
+        float current = g.roof_height[static_cast<std::size_t>(iy * nx + ix)];
+        for (;;) {
+            const bool vertical = next_x < next_y;
+            const double r = vertical ? next_x : next_y;
+            std::uint32_t line = 0;
+            if (vertical) {
+                ix += step_x;
+                next_x += delta_x;
+                line = static_cast<std::uint32_t>(step_x > 0 ? ix : ix + 1);
             } else {
-                // The last cell of the block on the line: where the walk stands when it leaves.
-                std::ptrdiff_t lx = ix;
-                std::ptrdiff_t ly = iy;
-                if (cell_at(std::max(s, next - min_step), lx, ly)) {
-                    current = roof_at(lx, ly);
-                }
+                iy += step_y;
+                next_y += delta_y;
+                line = static_cast<std::uint32_t>(step_y > 0 ? iy : iy + 1);
             }
-            s = std::max(next, s + min_step);
-            if (!(s < length) || !cell_at(s + min_step, ix, iy)) {
-                break;
+            if (ix < 0 || iy < 0 || ix >= nx || iy >= ny) {
+                return;
             }
-            const double roof = roof_at(ix, iy);
+            const float roof = g.roof_height[static_cast<std::size_t>(iy * nx + ix)];
             if (roof != current) {
-                const double z = ground_z_ + std::max(roof, current);
-                if (z > line(s) - clearance) {
-                    out.push_back({s, z});
-                }
+                out.push_back({static_cast<float>(r),
+                               static_cast<float>(ground_z_ + std::max(roof, current)), line,
+                               vertical});
                 current = roof;
             }
         }
     }
 
-private:
-    static constexpr std::size_t levels = 3;
-    struct Level {
-        std::size_t size = 0;
-        std::size_t nx = 0;
-        std::size_t ny = 0;
-        std::vector<float> top;
-    };
-
     const ServiceGrid* grid_ = nullptr;
     double ground_z_ = 0.0;
-    std::vector<std::uint8_t> same_;  // chessboard distance to another roof height, cells
-    std::array<Level, levels> level_{};
+    double tx_x_ = 0.0;
+    double tx_y_ = 0.0;
+    std::size_t radials_ = 0;
+    std::vector<std::vector<Step>> per_radial_;
+    std::vector<std::uint32_t> start_;
+    std::vector<Step> steps_;
 };
 
 }  // namespace wonder::physics
