@@ -1,20 +1,34 @@
 //! @file a2g_field.hpp
-//! @brief Per-UAV A2G gain maps by ray tracing (direct path + first-order specular reflections
-//! off building faces and the ground), their LRU cache by lattice position, and the received
-//! power field of a swarm: serving UAV, RSRP, SINR and rate (`eq:ground_service_metrics`).
+//! @brief Per-UAV A2G gain maps by ray tracing (line of sight, specular reflections off building
+//! faces and the ground up to order 3, transmission through walls, diffraction over rooftops;
+//! which of them and how far is a Propagation), their LRU cache by lattice position, and the
+//! received power field of a swarm: serving UAV, RSRP, SINR and rate
+//! (`eq:ground_service_metrics`).
 //!
-//! Propagation model (docs/radio-physics.md has the full note):
+//! Propagation model (docs/radio-physics.md has the full note, propagation.hpp the switches):
 //! - Direct path: Friis free-space gain (lambda / (4 pi d))^2 at 3.5 GHz, counted exactly when
-//!   the segment cell -> UAV is clear. A blocked direct path contributes nothing: no
-//!   diffraction and no penetration on A2G, so shadowed cells live on reflections only.
-//! - Building faces: image method. The UAV is mirrored in the face's plane; a receiver is lit
-//!   when the segment image -> receiver crosses the face inside the triangle and both legs
-//!   (UAV -> reflection point, reflection point -> receiver) are clear. Power = Friis over the
-//!   unfolded length |image - receiver| times |Gamma|^2 of the face material.
-//! - Ground: the plane z = ground_z, the same construction with |Gamma| =
-//!   A2gParams::ground_reflection_coefficient (default reflection_coefficient(Material::ground),
-//!   0.5).
-//! - All contributions add in power (incoherently).
+//!   the segment cell -> UAV is clear. With transmission on, a blocked segment that crosses at
+//!   most max_depth surfaces still delivers Friis times the P.2040 slab transmittance of every
+//!   surface it crosses, at its angle (materials.hpp).
+//! - Reflections, image method. A path of k bounces is a chain of faces (or the ground plane):
+//!   the UAV is mirrored in the first plane, that image in the second, and so on. The part of
+//!   the k-th face a receiver can see the last image through (the aperture: the face clipped by
+//!   the cone from the previous image through the previous aperture) is projected from the last
+//!   image onto the receiver plane; that convex polygon is scan-converted per grid row. For each
+//!   candidate receiver the bounce points are found backwards and every leg (UAV -> first
+//!   point, ..., last point -> receiver) is traced; a leg may cross walls while the path's depth
+//!   allows. Power = Friis over the unfolded length |image - receiver| times the reflectance of
+//!   each bounce at its angle and the transmittance of each crossing. Horizontal faces (roofs)
+//!   reflect nothing: they send energy up, away from the receivers. Faces reflect on their
+//!   outer side only (Propagation::outer_side_only). First-order faces are enumerated
+//!   exhaustively; higher-order chains grow from the cone of each aperture over a bounding
+//!   volume hierarchy of the faces, which rejects the faces the cone cannot reach.
+//! - Ground: the plane z = ground_z, the same construction, with the scene's ground material
+//!   (a half-space: Fresnel in the itu model).
+//! - Diffraction: a cell whose direct segment is blocked also receives Friis over the direct
+//!   distance less the Deygout loss over the rooftop edges of its vertical plane
+//!   (diffraction.hpp).
+//! - All contributions add in power (incoherently), as in Sionna RT's radio maps.
 #ifndef WONDER_PHYSICS_A2G_FIELD_HPP
 #define WONDER_PHYSICS_A2G_FIELD_HPP
 
@@ -25,9 +39,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <list>
 #include <memory>
+#include <mutex>
 #include <numbers>
 #include <span>
 #include <unordered_map>
@@ -36,7 +52,10 @@
 
 #include <wonder/config.hpp>
 #include <wonder/error.hpp>
+#include <wonder/physics/diffraction.hpp>
 #include <wonder/physics/embree_scene.hpp>
+#include <wonder/physics/materials.hpp>
+#include <wonder/physics/propagation.hpp>
 #include <wonder/physics/scene.hpp>
 
 namespace wonder::physics {
@@ -65,8 +84,8 @@ inline constexpr double speed_of_light = 299'792'458.0;
     return 20.0 * std::log10(4.0 * std::numbers::pi * distance_m * frequency_hz / speed_of_light);
 }
 
-//! A2G link parameters (`tab:params`): carrier, bandwidth, RS EIRP, receiver noise, and which
-//! propagation effects the gain maps include.
+//! A2G link parameters (`tab:params`): carrier, bandwidth, RS EIRP, receiver noise, and the
+//! propagation mechanisms of the gain maps.
 struct A2gParams {
     double frequency_hz = 3.5e9;           //!< A2G carrier
     double bandwidth_hz = 100e6;           //!< B^{A2G}
@@ -74,14 +93,7 @@ struct A2gParams {
     double thermal_noise_dbm_hz = -174.0;  //!< kT at 290 K
     //! Receiver noise figure: 7 dB, a typical handset value (3GPP UE NF assumptions are 7-9 dB).
     double noise_figure_db = 7.0;
-    bool wall_reflections = true;   //!< first-order specular reflections off building faces
-    bool ground_reflection = true;  //!< specular reflection off the ground plane
-    double ground_reflection_coefficient = reflection_coefficient(Material::ground);
-    //! Skip faces whose outward normal points away from the UAV when the mesh is known to be
-    //! closed and outward-facing (scenes extruded from footprints). Exact: the leg UAV -> such a
-    //! face arrives from inside the solid, so it always crosses another face first. Loaded
-    //! meshes, whose winding is not guaranteed, are never culled.
-    bool cull_back_faces = true;
+    Propagation propagation;  //!< mechanisms and bounds (propagation.hpp)
 
     //! Receiver noise power sigma^2 in mW: thermal noise over B plus the noise figure.
     [[nodiscard]] double noise_mw() const noexcept {
@@ -94,14 +106,13 @@ struct A2gParams {
     void validate() const {
         if (!(frequency_hz > 0.0) || !std::isfinite(frequency_hz) || !(bandwidth_hz > 0.0) ||
             !std::isfinite(bandwidth_hz) || !std::isfinite(rs_eirp_dbm) ||
-            !std::isfinite(noise_figure_db) || !std::isfinite(thermal_noise_dbm_hz) ||
-            !(ground_reflection_coefficient >= 0.0 && ground_reflection_coefficient <= 1.0)) {
-            wonder::detail::fail(
-                ErrorCode::invalid_argument, "A2G parameters: frequency ", frequency_hz,
-                " Hz, bandwidth ", bandwidth_hz, " Hz, EIRP ", rs_eirp_dbm, " dBm, ground |Gamma| ",
-                ground_reflection_coefficient,
-                " (need positive finite frequency and bandwidth, |Gamma| in [0, 1])");
+            !std::isfinite(noise_figure_db) || !std::isfinite(thermal_noise_dbm_hz)) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "A2G parameters: frequency ",
+                                 frequency_hz, " Hz, bandwidth ", bandwidth_hz, " Hz, EIRP ",
+                                 rs_eirp_dbm,
+                                 " dBm (need positive finite frequency and bandwidth)");
         }
+        propagation.validate();
     }
 };
 
@@ -162,7 +173,43 @@ struct GainMap {
     }
 };
 
+//! What one gain map is made of, when asked (GainMapBuilder::build with stats): per service
+//! cell the number of paths that delivered power, and per mechanism how many such paths there
+//! were. A cell with no path gets no power: the zero-power share of a map.
+struct GainMapStats {
+    std::vector<std::uint16_t> paths;  //!< paths per service cell (compact order)
+    std::size_t direct = 0;            //!< clear direct paths (LoS cells)
+    std::size_t transmitted = 0;       //!< direct paths through walls
+    std::size_t diffracted = 0;        //!< rooftop-diffracted paths
+    //! Reflected paths by number of bounces (index 1..3), ground and faces together.
+    std::array<std::size_t, 4> reflected{};
+    std::size_t chains = 0;  //!< reflection chains of 2 or more bounces that were prepared
+
+    //! Share of cells with no path.
+    [[nodiscard]] double dark_share() const noexcept {
+        if (paths.empty()) {
+            return 0.0;
+        }
+        return static_cast<double>(std::count(paths.begin(), paths.end(), 0)) /
+               static_cast<double>(paths.size());
+    }
+};
+
 namespace detail {
+
+//! Which side of a face reflects: +1 the side its normal (right-hand rule) points to, -1 the
+//! other, 0 both (orientation unknown).
+using FaceSide = std::int8_t;
+
+//! A building face that can reflect (non-degenerate, not horizontal, not ground), in double.
+struct Reflector {
+    std::array<Vec3, 3> corners;
+    Vec3 normal;          //!< unit, right-hand rule over the corners
+    double offset = 0.0;  //!< plane: dot(normal, p) = offset
+    Material material = Material::unknown;
+    FaceSide side = 0;
+    std::uint32_t triangle = 0;
+};
 
 //! A building face prepared for one transmitter: its image, plane, corners and the lit region
 //! (the face's perspective projection from the image onto the receiver plane), convex.
@@ -171,7 +218,8 @@ struct ImageFace {
     Vec3 normal;
     double offset = 0.0;  // plane: dot(normal, p) = offset
     std::array<Vec3, 3> corners;
-    double gamma2 = 0.0;
+    Material material = Material::unknown;
+    double gamma2 = 0.0;  // power reflectance at every angle, or < 0 when it depends on it
     std::array<std::array<double, 2>, 6> lit{};
     std::size_t lit_count = 0;
     double lit_min_y = 0.0;
@@ -204,26 +252,41 @@ inline std::size_t clip_z(const std::array<Vec3, 6>& in,
     return m;
 }
 
-//! Prepares face t for transmitter tx, or returns false when it cannot reflect towards any
-//! receiver at height rx_z (horizontal, ground material, transmitter in its plane, image below
-//! the receivers, or - with cull_back_faces - the transmitter behind an outward-facing face).
-inline bool prepare_face(const TriangleMesh& mesh,
-                         std::size_t t,
-                         Vec3 tx,
-                         double rx_z,
-                         ImageFace& face,
-                         bool cull_back_faces = false) noexcept {
+//! The reflector of triangle t of `mesh` as material `material` reflecting on `side`, or false
+//! when the triangle cannot reflect towards receivers: ground material (the ground is modelled
+//! analytically), degenerate, or horizontal (a roof cannot send energy down past itself).
+inline bool make_reflector(const TriangleMesh& mesh,
+                           std::size_t t,
+                           Material material,
+                           FaceSide side,
+                           Reflector& r) noexcept {
     if (mesh.triangle_material[t] == Material::ground) {
-        return false;  // the ground is modelled analytically
+        return false;
     }
     const auto c = mesh.corners(t);
     const Vec3 n = normalized(cross(c[1] - c[0], c[2] - c[0]));
     if (norm(n) < 0.5 || std::abs(n.z) > 0.999) {
-        return false;  // degenerate, or horizontal: a roof cannot send energy down past itself
+        return false;
     }
-    const double offset = dot(n, c[0]);
+    r.corners = c;
+    r.normal = n;
+    r.offset = dot(n, c[0]);
+    r.material = material;
+    r.side = side;
+    r.triangle = static_cast<std::uint32_t>(t);
+    return true;
+}
+
+//! Prepares reflector r for transmitter tx, or returns false when it cannot reflect towards any
+//! receiver at height rx_z: the transmitter in its plane or on its non-reflecting side, or the
+//! image below the receivers. gamma2 is the constant power reflectance, or < 0 when it depends
+//! on the angle (the itu model).
+inline bool prepare_face(
+    const Reflector& r, Vec3 tx, double rx_z, double gamma2, ImageFace& face) noexcept {
+    const Vec3 n = r.normal;
+    const double offset = r.offset;
     const double dist = dot(n, tx) - offset;
-    if (std::abs(dist) < 1e-6 || (cull_back_faces && dist < 0.0)) {
+    if (std::abs(dist) < 1e-6 || (r.side > 0 && dist < 0.0) || (r.side < 0 && dist > 0.0)) {
         return false;
     }
     const Vec3 image = tx - n * (2.0 * dist);
@@ -233,6 +296,7 @@ inline bool prepare_face(const TriangleMesh& mesh,
     if (image.z <= rx_z + top_margin) {
         return false;
     }
+    const auto& c = r.corners;
     std::array<Vec3, 6> poly{c[0], c[1], c[2]};
     std::array<Vec3, 6> tmp{};
     std::size_t count = clip_z(poly, 3, rx_z + 1e-6, true, tmp);
@@ -244,8 +308,8 @@ inline bool prepare_face(const TriangleMesh& mesh,
     face.normal = n;
     face.offset = offset;
     face.corners = c;
-    face.gamma2 = reflection_coefficient(mesh.triangle_material[t]) *
-                  reflection_coefficient(mesh.triangle_material[t]);
+    face.material = r.material;
+    face.gamma2 = gamma2;
     face.lit_count = count;
     face.lit_min_y = std::numeric_limits<double>::infinity();
     face.lit_max_y = -std::numeric_limits<double>::infinity();
@@ -261,13 +325,19 @@ inline bool prepare_face(const TriangleMesh& mesh,
     return true;
 }
 
-//! x-range of the convex polygon `face.lit` on the horizontal line y; false when it misses.
-inline bool lit_span(const ImageFace& face, double y, double& lo, double& hi) noexcept {
+//! x-range of the convex polygon `lit` (count vertices) on the horizontal line y; false when it
+//! misses.
+template <std::size_t N>
+inline bool polygon_span(const std::array<std::array<double, 2>, N>& lit,
+                         std::size_t count,
+                         double y,
+                         double& lo,
+                         double& hi) noexcept {
     lo = std::numeric_limits<double>::infinity();
     hi = -std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < face.lit_count; ++k) {
-        const auto& a = face.lit[k];
-        const auto& b = face.lit[(k + 1) % face.lit_count];
+    for (std::size_t k = 0; k < count; ++k) {
+        const auto& a = lit[k];
+        const auto& b = lit[(k + 1) % count];
         if ((a[1] <= y && b[1] >= y) || (b[1] <= y && a[1] >= y)) {
             if (a[1] == b[1]) {
                 lo = std::min({lo, a[0], b[0]});
@@ -282,6 +352,11 @@ inline bool lit_span(const ImageFace& face, double y, double& lo, double& hi) no
     return lo <= hi;
 }
 
+//! x-range of the convex polygon `face.lit` on the horizontal line y; false when it misses.
+inline bool lit_span(const ImageFace& face, double y, double& lo, double& hi) noexcept {
+    return polygon_span(face.lit, face.lit_count, y, lo, hi);
+}
+
 //! True when p (on the triangle's plane) lies inside the triangle, with a relative tolerance.
 inline bool in_triangle(const std::array<Vec3, 3>& c, Vec3 n, Vec3 p) noexcept {
     const double tol = -1e-9;
@@ -292,90 +367,456 @@ inline bool in_triangle(const std::array<Vec3, 3>& c, Vec3 n, Vec3 p) noexcept {
     return a0 >= tol * area && a1 >= tol * area && a2 >= tol * area;
 }
 
-//! The two occlusion legs of reflection candidates, traced as 16-ray packets in a two-stage
-//! pipeline: first legs (UAV -> reflection point) fill a packet; the survivors' second legs
-//! (point -> receiver) fill the next; clear candidates add their gain to the band's
-//! accumulator. Candidates keep their order through both stages, so the sums do not depend on
-//! packet boundaries. Most candidates fail the first leg, so few second legs are traced.
-class LegPipeline {
-public:
-    LegPipeline(const EmbreeScene& tracer, std::vector<double>& acc) noexcept
-        : tracer_(&tracer), acc_(&acc) {}
-    LegPipeline(const LegPipeline&) = delete;
-    LegPipeline& operator=(const LegPipeline&) = delete;
-    ~LegPipeline() { finish(); }
+// ---- Higher-order chains --------------------------------------------------------------------
 
-    //! Queues one candidate.
-    void push(Vec3 tx, Vec3 p, Vec3 rx, std::size_t slot, double gain) noexcept {
-        first_[n1_] = {tx, p};
-        pending_[n1_] = {p, rx};
-        slot1_[n1_] = slot;
-        gain1_[n1_] = gain;
-        if (++n1_ == 16) {
-            flush_first();
+//! A convex polygon in 3-D with at most 16 vertices (apertures and their clips).
+struct Polygon3 {
+    std::array<Vec3, 16> v{};
+    std::size_t n = 0;
+};
+
+//! Clips a convex polygon to dot(normal, p) - offset >= 0.
+inline void clip_plane(const Polygon3& in, Vec3 normal, double offset, Polygon3& out) noexcept {
+    out.n = 0;
+    for (std::size_t i = 0; i < in.n; ++i) {
+        const Vec3& a = in.v[i];
+        const Vec3& b = in.v[(i + 1) % in.n];
+        const double da = dot(normal, a) - offset;
+        const double db = dot(normal, b) - offset;
+        if (da >= 0.0 && out.n < out.v.size()) {
+            out.v[out.n++] = a;
+        }
+        if ((da >= 0.0) != (db >= 0.0) && out.n < out.v.size()) {
+            out.v[out.n++] = a + (b - a) * (da / (da - db));
         }
     }
-    //! Traces everything still queued.
-    void finish() noexcept {
-        flush_first();
-        flush_second();
+}
+
+//! Twice the area of a planar convex polygon (the norm of its vector area).
+[[nodiscard]] inline double polygon_area2(const Polygon3& p) noexcept {
+    Vec3 sum{};
+    for (std::size_t i = 1; i + 1 < p.n; ++i) {
+        sum += cross(p.v[i] - p.v[0], p.v[i + 1] - p.v[0]);
+    }
+    return norm(sum);
+}
+
+//! A plane as dot(normal, p) = offset, "inside" where dot(normal, p) - offset >= 0.
+struct HalfSpace {
+    Vec3 normal;
+    double offset = 0.0;
+};
+
+//! One bounce of a chain: the plane the wave reflects in and the image after it.
+struct Bounce {
+    static constexpr std::uint32_t ground = 0xFFFFFFFFU;  //!< the ground plane, not a face
+    std::uint32_t reflector = ground;  //!< index into the builder's reflectors, or ground
+    Vec3 normal;                       //!< unit normal of the plane
+    double offset = 0.0;               //!< dot(normal, p) = offset
+    Vec3 image;                        //!< the transmitter's image after this bounce
+    Material material = Material::unknown;
+};
+
+//! A chain of two or three bounces ready to light receivers: its bounces and the convex region
+//! of the receiver plane it lights (the last aperture projected from the last image).
+struct Chain {
+    std::array<Bounce, 3> bounce{};
+    std::size_t order = 0;
+    double gamma2 = 0.0;  //!< product of constant reflectances, or < 0 when angle-dependent
+    std::array<std::array<double, 2>, 16> lit{};
+    std::size_t lit_count = 0;
+    double lit_min_y = 0.0;
+    double lit_max_y = 0.0;
+};
+
+//! A chain while it grows: the bounces so far and the aperture (the part of the last plane the
+//! last image shines through); `unbounded` for the ground as first bounce, whose aperture is
+//! the whole plane.
+struct Partial {
+    std::array<Bounce, 3> bounce{};
+    std::size_t order = 0;
+    Polygon3 aperture;
+    bool unbounded = false;
+};
+
+//! Axis-aligned box tests for the face hierarchy.
+struct Box3 {
+    Vec3 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+            std::numeric_limits<double>::infinity()};
+    Vec3 hi{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+            -std::numeric_limits<double>::infinity()};
+    void add(Vec3 p) noexcept {
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+    void add(const Box3& b) noexcept {
+        add(b.lo);
+        add(b.hi);
+    }
+    [[nodiscard]] bool overlaps(const Box3& b) const noexcept {
+        return lo.x <= b.hi.x && b.lo.x <= hi.x && lo.y <= b.hi.y && b.lo.y <= hi.y &&
+               lo.z <= b.hi.z && b.lo.z <= hi.z;
+    }
+    //! False when the whole box lies strictly outside the half-space.
+    [[nodiscard]] bool touches(const HalfSpace& h) const noexcept {
+        const Vec3 p{h.normal.x >= 0.0 ? hi.x : lo.x, h.normal.y >= 0.0 ? hi.y : lo.y,
+                     h.normal.z >= 0.0 ? hi.z : lo.z};
+        return dot(h.normal, p) - h.offset >= -1e-9;
+    }
+};
+
+//! A bounding volume hierarchy over the reflectors (median splits, leaves of up to 4), to list
+//! the faces a cone may reach without testing them all.
+class ReflectorTree {
+public:
+    ReflectorTree() = default;
+    explicit ReflectorTree(std::span<const Reflector> reflectors) {
+        items_.resize(reflectors.size());
+        std::vector<Box3> boxes(reflectors.size());
+        std::vector<Vec3> centres(reflectors.size());
+        for (std::size_t i = 0; i < reflectors.size(); ++i) {
+            items_[i] = static_cast<std::uint32_t>(i);
+            for (const Vec3& c : reflectors[i].corners) {
+                boxes[i].add(c);
+            }
+            centres[i] = (boxes[i].lo + boxes[i].hi) * 0.5;
+        }
+        if (!items_.empty()) {
+            build(0, items_.size(), boxes, centres);
+        }
+    }
+
+    //! Calls visit(reflector index) for every reflector whose box overlaps `bound` and is not
+    //! wholly outside any of `planes`, in a fixed order.
+    template <class Visit>
+    void query(const Box3& bound, std::span<const HalfSpace> planes, Visit&& visit) const {
+        if (nodes_.empty()) {
+            return;
+        }
+        std::array<std::uint32_t, 64> stack{};
+        std::size_t top = 0;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& node = nodes_[stack[--top]];
+            if (!node.box.overlaps(bound) ||
+                !std::all_of(planes.begin(), planes.end(),
+                             [&](const HalfSpace& h) { return node.box.touches(h); })) {
+                continue;
+            }
+            if (node.count > 0) {
+                for (std::uint32_t k = 0; k < node.count; ++k) {
+                    visit(items_[node.first + k]);
+                }
+                continue;
+            }
+            // Children pushed right first, so the left subtree is visited first.
+            if (top + 2 <= stack.size()) {
+                stack[top++] = node.second;
+                stack[top++] = node.first;
+            }
+        }
     }
 
 private:
-    static constexpr std::array<std::uint8_t, 16> all_on{1, 1, 1, 1, 1, 1, 1, 1,
-                                                         1, 1, 1, 1, 1, 1, 1, 1};
-    void flush_first() noexcept {
-        if (n1_ == 0) {
-            return;
+    struct Node {
+        Box3 box;
+        std::uint32_t first = 0;   // leaf: first item; inner: index of the left child
+        std::uint32_t second = 0;  // inner: index of the right child
+        std::uint32_t count = 0;   // leaf: number of items; inner: 0
+    };
+
+    std::uint32_t build(std::size_t lo,
+                        std::size_t hi,
+                        const std::vector<Box3>& boxes,
+                        const std::vector<Vec3>& centres) {
+        const auto index = static_cast<std::uint32_t>(nodes_.size());
+        nodes_.push_back({});
+        Box3 box;
+        for (std::size_t i = lo; i < hi; ++i) {
+            box.add(boxes[items_[i]]);
         }
-        tracer_->occluded16(std::span(first_.data(), n1_), all_on, blocked1_);
-        for (std::size_t k = 0; k < n1_; ++k) {
-            if (blocked1_[k] == 0) {
-                second_[n2_] = pending_[k];
-                slot2_[n2_] = slot1_[k];
-                gain2_[n2_] = gain1_[k];
-                if (++n2_ == 16) {
-                    flush_second();
-                }
-            }
+        nodes_[index].box = box;
+        if (hi - lo <= 4) {
+            nodes_[index].first = static_cast<std::uint32_t>(lo);
+            nodes_[index].count = static_cast<std::uint32_t>(hi - lo);
+            return index;
         }
-        n1_ = 0;
-    }
-    void flush_second() noexcept {
-        if (n2_ == 0) {
-            return;
-        }
-        tracer_->occluded16(std::span(second_.data(), n2_), all_on, blocked2_);
-        for (std::size_t k = 0; k < n2_; ++k) {
-            if (blocked2_[k] == 0) {
-                (*acc_)[slot2_[k]] += gain2_[k];
-            }
-        }
-        n2_ = 0;
+        const Vec3 extent = box.hi - box.lo;
+        const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0
+                         : extent.y >= extent.z                       ? 1
+                                                                      : 2;
+        const auto key = [&](std::uint32_t i) {
+            return axis == 0 ? centres[i].x : axis == 1 ? centres[i].y : centres[i].z;
+        };
+        const std::size_t mid = lo + (hi - lo) / 2;
+        std::nth_element(items_.begin() + static_cast<std::ptrdiff_t>(lo),
+                         items_.begin() + static_cast<std::ptrdiff_t>(mid),
+                         items_.begin() + static_cast<std::ptrdiff_t>(hi),
+                         [&](std::uint32_t a, std::uint32_t b) {
+                             return key(a) < key(b) || (key(a) == key(b) && a < b);
+                         });
+        const std::uint32_t left = build(lo, mid, boxes, centres);
+        const std::uint32_t right = build(mid, hi, boxes, centres);
+        nodes_[index].first = left;
+        nodes_[index].second = right;
+        nodes_[index].count = 0;
+        return index;
     }
 
-    const EmbreeScene* tracer_;
-    std::vector<double>* acc_;
-    std::array<Segment, 16> first_{};
-    std::array<Segment, 16> pending_{};
-    std::array<std::size_t, 16> slot1_{};
-    std::array<double, 16> gain1_{};
-    std::size_t n1_ = 0;
-    std::array<Segment, 16> second_{};
-    std::array<std::size_t, 16> slot2_{};
-    std::array<double, 16> gain2_{};
-    std::size_t n2_ = 0;
-    // Separate flags per stage: flushing the second stage happens while the first's are read.
-    std::array<std::uint8_t, 16> blocked1_{};
-    std::array<std::uint8_t, 16> blocked2_{};
+    std::vector<Node> nodes_;
+    std::vector<std::uint32_t> items_;
 };
+
+// ---- Leg tracing ----------------------------------------------------------------------------
+
+//! Traces the legs of paths in 16-segment packets: occlusion when no crossing is allowed,
+//! otherwise the crossings of each leg up to its budget, with the transmittance they cost.
+class LegTracer {
+public:
+    LegTracer(const EmbreeScene& tracer,
+              std::span<const Material> surfaces,
+              const SurfaceResponse& response,
+              double interior_loss_db_per_m) noexcept
+        : tracer_(&tracer),
+          surfaces_(surfaces),
+          response_(&response),
+          interior_(interior_loss_db_per_m) {}
+
+    //! For n <= 16 segments and their crossing budgets: clear[k] = 1 when segment k crosses at
+    //! most budget[k] surfaces, crossings[k] how many, factor[k] their transmittance product
+    //! (1 with none; the interior loss between an entry and the next exit included).
+    void trace(std::span<const Segment> segments,
+               std::span<const std::uint8_t> budget,
+               std::array<std::uint8_t, 16>& clear,
+               std::array<std::uint8_t, 16>& crossings,
+               std::array<double, 16>& factor) const noexcept {
+        const std::size_t n = segments.size();
+        bool any_budget = false;
+        for (std::size_t k = 0; k < n; ++k) {
+            any_budget = any_budget || budget[k] > 0;
+        }
+        static constexpr std::array<std::uint8_t, 16> all_on{1, 1, 1, 1, 1, 1, 1, 1,
+                                                             1, 1, 1, 1, 1, 1, 1, 1};
+        if (!any_budget) {
+            std::array<std::uint8_t, 16> blocked{};
+            tracer_->occluded16(segments, all_on, blocked);
+            for (std::size_t k = 0; k < n; ++k) {
+                clear[k] = blocked[k] == 0 ? 1 : 0;
+                crossings[k] = 0;
+                factor[k] = 1.0;
+            }
+            return;
+        }
+        std::array<CrossingHits, 16> hits{};
+        tracer_->crossings16(segments, all_on, budget, hits);
+        for (std::size_t k = 0; k < n; ++k) {
+            crossings[k] = hits[k].count;
+            clear[k] = hits[k].count <= budget[k] ? 1 : 0;
+            factor[k] =
+                clear[k] != 0 && hits[k].count > 0 ? transmission(segments[k], hits[k]) : 1.0;
+        }
+    }
+
+    //! Transmittance product of the crossings of one segment (all recorded: count <= capacity).
+    [[nodiscard]] double transmission(const Segment& s, const CrossingHits& h) const noexcept {
+        const Vec3 d = s.to - s.from;
+        const double length = norm(d);
+        const Vec3 u = d / length;
+        double f = 1.0;
+        const std::size_t n = std::min<std::size_t>(h.count, CrossingHits::capacity);
+        for (std::size_t k = 0; k < n; ++k) {
+            const std::uint32_t t = h.triangle[k];
+            const Material m = t < surfaces_.size() ? surfaces_[t] : Material::unknown;
+            f *= response_->transmittance(m, std::abs(dot(u, tracer_->normal(t))));
+        }
+        if (interior_ > 0.0 && n > 0) {
+            // At most `capacity` values: an insertion sort (std::sort trips GCC 12's bounds
+            // analysis on a fixed-size array).
+            std::array<float, CrossingHits::capacity> t{};
+            for (std::size_t k = 0; k < n; ++k) {
+                std::size_t j = k;
+                for (; j > 0 && t[j - 1] > h.t[k]; --j) {
+                    t[j] = t[j - 1];
+                }
+                t[j] = h.t[k];
+            }
+            double inside = 0.0;
+            for (std::size_t k = 0; k < n; k += 2) {
+                const double end = k + 1 < n ? static_cast<double>(t[k + 1]) : 1.0;
+                inside += (end - static_cast<double>(t[k])) * length;
+            }
+            f *= std::pow(10.0, -interior_ * inside / 10.0);
+        }
+        return f;
+    }
+
+private:
+    const EmbreeScene* tracer_;
+    std::span<const Material> surfaces_;
+    const SurfaceResponse* response_;
+    double interior_;
+};
+
+//! Counts of delivered paths by kind, kept per band and summed into GainMapStats.
+struct PathCounts {
+    std::size_t direct = 0;
+    std::size_t transmitted = 0;
+    std::size_t diffracted = 0;
+    std::array<std::size_t, 4> reflected{};
+};
+
+//! A reflected path waiting for its legs: the points tx, bounce points..., rx, the cell slot it
+//! adds to, its gain so far and the crossings it may still take.
+struct PathCandidate {
+    std::array<Vec3, 5> point{};
+    std::uint8_t legs = 0;    // number of legs (bounces + 1)
+    std::uint8_t leg = 0;     // next leg to trace
+    std::uint8_t budget = 0;  // crossings still allowed
+    std::size_t slot = 0;
+    double gain = 0.0;
+};
+
+//! The legs of reflected paths, traced as 16-segment packets in a pipeline of stages (stage j
+//! traces leg j of the candidates that survived the stages before): clear candidates add their
+//! gain to the band's accumulator. Candidates keep their order through every stage, so the sums
+//! do not depend on packet boundaries. Most candidates fail the first leg, so few later legs
+//! are traced.
+class PathPipeline {
+public:
+    PathPipeline(const LegTracer& tracer,
+                 std::vector<double>& acc,
+                 std::vector<std::uint16_t>* paths,
+                 PathCounts& counts) noexcept
+        : tracer_(&tracer), acc_(&acc), paths_(paths), counts_(&counts) {}
+    PathPipeline(const PathPipeline&) = delete;
+    PathPipeline& operator=(const PathPipeline&) = delete;
+    ~PathPipeline() { finish(); }
+
+    //! Queues one candidate (its first leg next).
+    void push(const PathCandidate& c) noexcept { enqueue(0, c); }
+    //! Traces everything still queued.
+    void finish() noexcept {
+        for (std::size_t j = 0; j < stages; ++j) {
+            flush(j);
+        }
+    }
+
+private:
+    static constexpr std::size_t stages = 4;
+    struct Stage {
+        std::array<PathCandidate, 16> item{};
+        std::size_t n = 0;
+    };
+
+    void enqueue(std::size_t j, const PathCandidate& c) noexcept {
+        Stage& s = stage_[j];
+        s.item[s.n++] = c;
+        if (s.n == 16) {
+            flush(j);
+        }
+    }
+
+    void flush(std::size_t j) noexcept {
+        Stage& s = stage_[j];
+        if (s.n == 0) {
+            return;
+        }
+        const std::size_t n = s.n;
+        s.n = 0;
+        std::array<PathCandidate, 16> batch;
+        std::copy_n(s.item.begin(), n, batch.begin());
+        std::array<Segment, 16> segs{};
+        std::array<std::uint8_t, 16> budget{};
+        for (std::size_t k = 0; k < n; ++k) {
+            segs[k] = {batch[k].point[batch[k].leg], batch[k].point[batch[k].leg + 1]};
+            budget[k] = batch[k].budget;
+        }
+        std::array<std::uint8_t, 16> clear{};
+        std::array<std::uint8_t, 16> crossings{};
+        std::array<double, 16> factor{};
+        tracer_->trace(std::span(segs.data(), n), budget, clear, crossings, factor);
+        for (std::size_t k = 0; k < n; ++k) {
+            if (clear[k] == 0) {
+                continue;
+            }
+            PathCandidate c = batch[k];
+            if (crossings[k] > 0) {
+                c.gain *= factor[k];
+                c.budget = static_cast<std::uint8_t>(c.budget - crossings[k]);
+            }
+            ++c.leg;
+            if (c.leg == c.legs) {
+                (*acc_)[c.slot] += c.gain;
+                if (c.gain > 0.0) {  // a crossing of metal may have taken it all
+                    if (paths_ != nullptr) {
+                        ++(*paths_)[c.slot];
+                    }
+                    ++counts_->reflected[std::min<std::size_t>(c.legs - 1U, 3)];
+                }
+            } else {
+                enqueue(j + 1, c);
+            }
+        }
+    }
+
+    const LegTracer* tracer_;
+    std::vector<double>* acc_;
+    std::vector<std::uint16_t>* paths_;
+    PathCounts* counts_;
+    std::array<Stage, stages> stage_{};
+};
+
+//! The outer side of every triangle of a mesh (FaceSide), from the parity of the surfaces a
+//! nearly vertical ray crosses above a point just off each side of the triangle's centre: an
+//! odd count means inside a closed solid. +1 or -1 when exactly one side is outside, 0 (both
+//! sides reflect) when the test cannot tell, as for open surfaces.
+inline std::vector<FaceSide> outer_sides(const TriangleMesh& mesh, const EmbreeScene& tracer) {
+    std::vector<FaceSide> side(mesh.size(), 0);
+    if (mesh.empty()) {
+        return side;
+    }
+    const double top = mesh.bounds().max.z + 1.0;
+    // Tilted off the vertical so the ray does not run along vertical walls or through edges.
+    const Vec3 up = normalized(Vec3{0.0123, 0.0217, 1.0});
+    // Surfaces met from p upwards, hits closer than 1 mm counting once (a shared edge).
+    const auto inside = [&](Vec3 p) {
+        const double length = (top - p.z) / up.z;
+        std::size_t count = 0;
+        double t = 1e-6;
+        for (int guard = 0; guard < 4096 && t < length; ++guard) {
+            const auto hit = tracer.closest_hit(p, up, t, length);
+            if (!hit) {
+                break;
+            }
+            ++count;
+            t = hit->t + 1e-3;
+        }
+        return count % 2 == 1;
+    };
+    for (std::size_t t = 0; t < mesh.size(); ++t) {
+        const auto c = mesh.corners(t);
+        const Vec3 n = normalized(cross(c[1] - c[0], c[2] - c[0]));
+        if (norm(n) < 0.5) {
+            continue;
+        }
+        const Vec3 centre = (c[0] + c[1] + c[2]) / 3.0;
+        constexpr double offset = 0.01;  // metres off the face, well inside any real building
+        const bool plus_inside = inside(centre + n * offset);
+        const bool minus_inside = inside(centre - n * offset);
+        if (plus_inside != minus_inside) {
+            side[t] = plus_inside ? -1 : 1;
+        }
+    }
+    return side;
+}
 
 }  // namespace detail
 
-//! Builds gain maps by ray tracing over one scene (`eq:ground_service_metrics`, G^{A2G}).
-//! Holds references to the scene, its Embree scene and a thread pool, which must outlive it.
-//! Each map is built in parallel over bands of 4 grid rows; every band writes only its own
-//! cells and sums contributions in a fixed order, so maps do not depend on the thread count.
+//! Builds gain maps by ray tracing over one scene (`eq:ground_service_metrics`, G^{A2G}) with
+//! the mechanisms of A2gParams::propagation. Holds references to the scene, its Embree scene
+//! and a thread pool, which must outlive it. Each map is built in parallel over bands of 4
+//! grid rows; every band writes only its own cells and sums contributions in a fixed order, so
+//! maps do not depend on the thread count.
 class GainMapBuilder {
 public:
     GainMapBuilder(const Scene& scene,
@@ -388,19 +829,81 @@ public:
           cells_(&cells),
           pool_(&pool),
           params_(params),
-          cull_(params.cull_back_faces && scene.has_footprints()) {
+          response_(params.propagation.materials, params.frequency_hz, scene.thickness) {
         params_.validate();
         WONDER_ASSERT(&cells.grid() == &scene.grid, "service cells of this scene's grid");
+        const Propagation& p = params_.propagation;
+        const TriangleMesh& mesh = scene.mesh;
+        // The material every face answers with: the paper's model gives each face the height
+        // rule of its building (or of its own top where the mesh does not say which).
+        surfaces_.resize(mesh.size());
+        const bool per_building = mesh.triangle_building.size() == mesh.size();
+        for (std::size_t t = 0; t < mesh.size(); ++t) {
+            Material m = mesh.triangle_material[t];
+            if (p.materials == MaterialModel::paper && m != Material::ground) {
+                const std::uint32_t b =
+                    per_building ? mesh.triangle_building[t] : TriangleMesh::no_building;
+                double height = 0.0;
+                if (b < scene.buildings.size()) {
+                    height = scene.buildings[b].height;
+                } else {
+                    const auto c = mesh.corners(t);
+                    height = std::max({c[0].z, c[1].z, c[2].z}) - scene.ground_z;
+                }
+                m = material_for_height(height);
+            }
+            surfaces_[t] = m;
+        }
+        std::vector<detail::FaceSide> sides(mesh.size(), 0);
+        if (p.outer_side_only) {
+            if (scene.has_footprints()) {
+                // Extruded prisms face outwards by construction (scene.hpp).
+                std::fill(sides.begin(), sides.end(), detail::FaceSide{1});
+            } else {
+                sides = detail::outer_sides(mesh, tracer);
+            }
+        }
+        if (p.wall_reflections) {
+            detail::Reflector r;
+            for (std::size_t t = 0; t < mesh.size(); ++t) {
+                if (detail::make_reflector(mesh, t, surfaces_[t], sides[t], r)) {
+                    reflectors_.push_back(r);
+                }
+            }
+            if (p.reflections() >= 2) {
+                tree_ = detail::ReflectorTree(reflectors_);
+            }
+        }
+        top_z_ = mesh.empty() ? scene.ground_z : mesh.bounds().max.z + 1.0;
+        scene_box_.add(Vec3{scene.grid.origin_x, scene.grid.origin_y, scene.ground_z});
+        scene_box_.add(Vec3{scene.grid.origin_x + scene.grid.width(),
+                            scene.grid.origin_y + scene.grid.depth(), top_z_});
+        if (!mesh.empty()) {
+            const Bounds3 b = mesh.bounds();
+            scene_box_.add(b.min);
+            scene_box_.add(b.max);
+        }
     }
 
     //! The parameters in use.
     [[nodiscard]] const A2gParams& params() const noexcept { return params_; }
     //! The service cells the maps are over.
     [[nodiscard]] const ServiceCells& cells() const noexcept { return *cells_; }
+    //! The coefficients faces and the ground answer with.
+    [[nodiscard]] const SurfaceResponse& response() const noexcept { return response_; }
+    //! The material each triangle answers with under the material model.
+    [[nodiscard]] std::span<const Material> surfaces() const noexcept { return surfaces_; }
 
     //! The gain map of a UAV at tx. Throws wonder::Error when tx is not finite or less than 1 m
     //! above the receivers.
-    [[nodiscard]] GainMap build(Vec3 tx) const {
+    [[nodiscard]] GainMap build(Vec3 tx) const { return build_map(tx, nullptr); }
+    //! The gain map of a UAV at tx, and what it is made of in `stats`.
+    [[nodiscard]] GainMap build(Vec3 tx, GainMapStats& stats) const {
+        return build_map(tx, &stats);
+    }
+
+private:
+    [[nodiscard]] GainMap build_map(Vec3 tx, GainMapStats* stats) const {
         if (!std::isfinite(tx.x) || !std::isfinite(tx.y) || !std::isfinite(tx.z)) {
             wonder::detail::fail(ErrorCode::invalid_input, "UAV position (", tx.x, ", ", tx.y, ", ",
                                  tx.z, ") is not finite");
@@ -412,36 +915,62 @@ public:
             wonder::detail::fail(ErrorCode::invalid_input, "UAV height ", tx.z,
                                  " m is not at least 1 m above the receivers at ", rx_z, " m");
         }
+        const Propagation& p = params_.propagation;
         const ServiceGrid& grid = scene_->grid;
         GainMap map;
         map.transmitter = tx;
         map.gain.assign(cells_->size(), 0.0F);
+        if (stats != nullptr) {
+            *stats = GainMapStats{};
+            stats->paths.assign(cells_->size(), 0);
+        }
 
         std::vector<detail::ImageFace> faces;
-        if (params_.wall_reflections) {
+        if (p.wall_reflections && p.reflections() >= 1) {
             detail::ImageFace face;
-            for (std::size_t t = 0; t < scene_->mesh.size(); ++t) {
-                if (detail::prepare_face(scene_->mesh, t, tx, rx_z, face, cull_)) {
+            for (const auto& r : reflectors_) {
+                if (detail::prepare_face(r, tx, rx_z, constant_reflectance(r.material), face)) {
                     faces.push_back(face);
                 }
             }
         }
-        const double g2 =
-            params_.ground_reflection_coefficient * params_.ground_reflection_coefficient;
+        const std::vector<detail::Chain> chains =
+            p.reflections() >= 2 ? grow_chains(tx) : std::vector<detail::Chain>{};
+        if (stats != nullptr) {
+            stats->chains = chains.size();
+        }
         const double gz = cells_->ground_z();
         const Vec3 ground_image{tx.x, tx.y, 2.0 * gz - tx.z};
+        const detail::LegTracer legs(*tracer_, surfaces_, response_, p.interior_loss_db_per_m);
+        RadialProfile radial;
+        if (p.diffraction) {
+            radial.build(grid, gz, tx.x, tx.y,
+                         [this](std::size_t n, const std::function<void(std::size_t)>& body) {
+                             pool_->parallel_for(n, body);
+                         });
+        }
+        std::mutex counts_mutex;
+        detail::PathCounts total_counts;
         const std::size_t bands = (grid.ny + 3) / 4;
         pool_->parallel_for(bands, [&](std::size_t band) {
             thread_local std::vector<double> acc;  // this band's gains, summed in a fixed order
+            thread_local std::vector<std::uint16_t> paths;
             const std::size_t y0 = band * 4;
             const std::size_t y1 = std::min(grid.ny, y0 + 4);
             acc.assign((y1 - y0) * grid.nx, 0.0);
+            if (stats != nullptr) {
+                paths.assign(acc.size(), 0);
+            }
+            detail::PathCounts counts;
             const auto slot = [&](std::size_t ix, std::size_t iy) {
                 return (iy - y0) * grid.nx + ix;
             };
-            direct_and_ground(tx, ground_image, g2, y0, y1, acc, slot);
-            if (!faces.empty()) {
-                reflections(tx, faces, y0, y1, acc, slot);
+            direct_and_ground(tx, ground_image, legs, radial, y0, y1, acc,
+                              stats != nullptr ? &paths : nullptr, counts, slot);
+            if (!faces.empty() || !chains.empty()) {
+                detail::PathPipeline pipeline(legs, acc, stats != nullptr ? &paths : nullptr,
+                                              counts);
+                reflections(tx, faces, chains, y0, y1, pipeline, slot);
             }
             for (std::size_t iy = y0; iy < y1; ++iy) {
                 for (std::size_t ix = 0; ix < grid.nx; ++ix) {
@@ -449,26 +978,61 @@ public:
                     if (k >= 0) {
                         map.gain[static_cast<std::size_t>(k)] =
                             static_cast<float>(acc[slot(ix, iy)]);
+                        if (stats != nullptr) {
+                            stats->paths[static_cast<std::size_t>(k)] = paths[slot(ix, iy)];
+                        }
                     }
                 }
             }
+            if (stats != nullptr) {
+                const std::lock_guard lock(counts_mutex);
+                total_counts.direct += counts.direct;
+                total_counts.transmitted += counts.transmitted;
+                total_counts.diffracted += counts.diffracted;
+                for (std::size_t k = 0; k < counts.reflected.size(); ++k) {
+                    total_counts.reflected[k] += counts.reflected[k];
+                }
+            }
         });
+        if (stats != nullptr) {
+            stats->direct = total_counts.direct;
+            stats->transmitted = total_counts.transmitted;
+            stats->diffracted = total_counts.diffracted;
+            stats->reflected = total_counts.reflected;
+        }
         return map;
     }
 
-private:
+    //! Power reflectance of a face material when it does not depend on the angle, else -1.
+    [[nodiscard]] double constant_reflectance(Material m) const noexcept {
+        return response_.model() == MaterialModel::itu ? -1.0 : response_.reflectance(m, 1.0);
+    }
+
     template <class Slot>
     void direct_and_ground(Vec3 tx,
                            Vec3 ground_image,
-                           double g2,
+                           const detail::LegTracer& legs,
+                           const RadialProfile& radial,
                            std::size_t y0,
                            std::size_t y1,
                            std::vector<double>& acc,
+                           std::vector<std::uint16_t>* paths,
+                           detail::PathCounts& counts,
                            const Slot& slot) const {
+        const Propagation& p = params_.propagation;
         const ServiceGrid& grid = scene_->grid;
         const double rx_z = cells_->receiver_z();
         const double gz = cells_->ground_z();
         const double f = params_.frequency_hz;
+        const double lambda = speed_of_light / f;
+        const bool ground = p.ground_reflection && p.reflections() >= 1;
+        const auto direct_budget = static_cast<std::uint8_t>(
+            std::min<int>(p.crossing_budget(0), CrossingHits::capacity - 1));
+        const auto ground_budget = static_cast<std::uint8_t>(
+            std::min<int>(p.crossing_budget(1), CrossingHits::capacity - 1));
+        const bool constant_ground = response_.model() != MaterialModel::itu;
+        const double g2_constant =
+            constant_ground ? response_.half_space_reflectance(scene_->ground_material, 1.0) : 0.0;
         std::array<Segment, 16> direct{};
         std::array<Segment, 16> leg1{};
         std::array<Segment, 16> leg2{};
@@ -476,7 +1040,12 @@ private:
         std::array<std::uint8_t, 16> blocked{};
         std::array<std::uint8_t, 16> blocked1{};
         std::array<std::uint8_t, 16> blocked2{};
+        std::array<CrossingHits, 16> hits{};
+        std::array<CrossingHits, 16> hits1{};
+        std::array<CrossingHits, 16> hits2{};
+        std::array<std::uint8_t, 16> limit{};
         std::array<std::array<std::size_t, 2>, 16> at{};
+        thread_local std::vector<PlanePoint> edges;
         // Fraction of the way from the ground image to a receiver at which the unfolded path
         // meets the ground: the same for every receiver since all sit at rx_z.
         const double s_ground = (gz - ground_image.z) / (rx_z - ground_image.z);
@@ -492,9 +1061,9 @@ private:
                     const auto c = grid.cell_centre(ix, iy);
                     const Vec3 rx{c[0], c[1], rx_z};
                     direct[k] = {rx, tx};
-                    const Vec3 p = ground_image + (rx - ground_image) * s_ground;
-                    leg1[k] = {tx, p};
-                    leg2[k] = {p, rx};
+                    const Vec3 q = ground_image + (rx - ground_image) * s_ground;
+                    leg1[k] = {tx, q};
+                    leg2[k] = {q, rx};
                     at[k] = {ix, iy};
                     active[k] = 1;
                     any = true;
@@ -503,42 +1072,152 @@ private:
             if (!any) {
                 continue;
             }
-            tracer_->occluded16(direct, active, blocked);
-            if (params_.ground_reflection) {
-                tracer_->occluded16(leg1, active, blocked1);
-                tracer_->occluded16(leg2, active, blocked2);
+            const bool need_direct = p.los || direct_budget > 0 || p.diffraction;
+            if (need_direct) {
+                if (direct_budget > 0) {
+                    limit.fill(direct_budget);
+                    tracer_->crossings16(direct, active, limit, hits);
+                    for (std::size_t j = 0; j < 16; ++j) {
+                        blocked[j] = hits[j].count > 0 ? 1 : 0;
+                    }
+                } else {
+                    tracer_->occluded16(direct, active, blocked);
+                }
+            }
+            if (ground) {
+                if (ground_budget > 0) {
+                    limit.fill(ground_budget);
+                    tracer_->crossings16(leg1, active, limit, hits1);
+                    for (std::size_t j = 0; j < 16; ++j) {
+                        blocked1[j] = hits1[j].count > ground_budget ? 1 : 0;
+                        limit[j] = static_cast<std::uint8_t>(
+                            blocked1[j] != 0 ? 0 : ground_budget - hits1[j].count);
+                    }
+                    tracer_->crossings16(leg2, active, limit, hits2);
+                    for (std::size_t j = 0; j < 16; ++j) {
+                        blocked2[j] = hits2[j].count > limit[j] ? 1 : 0;
+                    }
+                } else {
+                    tracer_->occluded16(leg1, active, blocked1);
+                    tracer_->occluded16(leg2, active, blocked2);
+                }
             }
             for (std::size_t j = 0; j < 16; ++j) {
                 if (active[j] == 0) {
                     continue;
                 }
                 const Vec3 rx = direct[j].from;
+                std::uint16_t delivered = 0;
                 double g = 0.0;
-                if (blocked[j] == 0) {
-                    g += free_space_gain(norm(tx - rx), f);
+                if (need_direct && blocked[j] == 0) {
+                    if (p.los) {
+                        g += free_space_gain(norm(tx - rx), f);
+                        ++delivered;
+                        ++counts.direct;
+                    }
+                } else if (need_direct) {
+                    if (direct_budget > 0 && hits[j].count <= direct_budget) {
+                        const double term = free_space_gain(norm(tx - rx), f) *
+                                            legs.transmission(direct[j], hits[j]);
+                        if (term > 0.0) {  // metal lets nothing through
+                            g += term;
+                            ++delivered;
+                            ++counts.transmitted;
+                        }
+                    }
+                    if (p.diffraction) {
+                        const double term = diffracted(tx, rx, lambda, radial, edges);
+                        if (term > 0.0) {
+                            g += term;
+                            ++delivered;
+                            ++counts.diffracted;
+                        }
+                    }
                 }
-                if (params_.ground_reflection && blocked1[j] == 0 && blocked2[j] == 0) {
-                    g += g2 * free_space_gain(norm(ground_image - rx), f);
+                if (ground && blocked1[j] == 0 && blocked2[j] == 0) {
+                    double g2 = g2_constant;
+                    const double unfolded = norm(ground_image - rx);
+                    if (!constant_ground) {
+                        const double cos_theta = (rx.z - ground_image.z) / unfolded;
+                        g2 = response_.half_space_reflectance(scene_->ground_material, cos_theta);
+                    }
+                    double term = g2 * free_space_gain(unfolded, f);
+                    if (ground_budget > 0) {
+                        if (hits1[j].count > 0) {
+                            term *= legs.transmission(leg1[j], hits1[j]);
+                        }
+                        if (hits2[j].count > 0) {
+                            term *= legs.transmission(leg2[j], hits2[j]);
+                        }
+                    }
+                    if (term > 0.0) {
+                        g += term;
+                        ++delivered;
+                        ++counts.reflected[1];
+                    }
                 }
-                acc[slot(at[j][0], at[j][1])] += g;
+                const std::size_t s = slot(at[j][0], at[j][1]);
+                acc[s] += g;
+                if (paths != nullptr) {
+                    (*paths)[s] = static_cast<std::uint16_t>((*paths)[s] + delivered);
+                }
             }
         }
+    }
+
+    //! Gain of the rooftop-diffracted path from tx to rx (direct segment blocked): Friis over
+    //! the direct distance less the Deygout loss over the roof edges of the vertical plane.
+    [[nodiscard]] double diffracted(Vec3 tx,
+                                    Vec3 rx,
+                                    double lambda,
+                                    const RadialProfile& radial,
+                                    std::vector<PlanePoint>& edges) const {
+        const Propagation& p = params_.propagation;
+        const double horizontal = std::hypot(tx.x - rx.x, tx.y - rx.y);
+        const double distance = norm(tx - rx);
+        // Where the path runs this far above the roofs no edge can reach nu > -0.78, on the
+        // whole path or any sub-path towards the UAV (an edge a height g below a path of length
+        // L has |nu| >= g cos(slope) sqrt(8 / (lambda L))).
+        const double slope_cos = std::max(horizontal / distance, 1e-3);
+        const double clearance = 0.78 * std::sqrt(lambda * distance / 8.0) / slope_cos + 0.01;
+        radial.edges(rx.x, rx.y, rx.z, tx.z, clearance, edges);
+        DeygoutParams dp;
+        dp.max_edges = p.diffraction_edges;
+        dp.correction = p.deygout_correction;
+        dp.min_principal_nu = 0.0;  // the direct segment is blocked: at least the shadow edge
+        const DiffractionLoss loss =
+            deygout_loss(edges, {0.0, rx.z}, {horizontal, tx.z}, lambda, dp);
+        return free_space_gain(distance, params_.frequency_hz) *
+               std::pow(10.0, -loss.loss_db / 10.0);
     }
 
     template <class Slot>
     void reflections(Vec3 tx,
                      const std::vector<detail::ImageFace>& faces,
+                     const std::vector<detail::Chain>& chains,
                      std::size_t y0,
                      std::size_t y1,
-                     std::vector<double>& acc,
+                     detail::PathPipeline& pipeline,
                      const Slot& slot) const {
         const ServiceGrid& grid = scene_->grid;
         const double rx_z = cells_->receiver_z();
+        const Propagation& p = params_.propagation;
         // Friis over the unfolded path without a square root: (lambda / 4 pi)^2 / |d|^2.
         const double lambda = speed_of_light / params_.frequency_hz;
         const double friis_k =
             (lambda / (4.0 * std::numbers::pi)) * (lambda / (4.0 * std::numbers::pi));
-        detail::LegPipeline legs(*tracer_, acc);
+        const auto budget1 = static_cast<std::uint8_t>(
+            std::min<int>(p.crossing_budget(1), CrossingHits::capacity - 1));
+        const auto span_of = [&](double lo, double hi, std::size_t& ix0, std::size_t& ix1) {
+            const double first = std::ceil((lo - grid.origin_x) / grid.cell - 0.5);
+            const double last = std::floor((hi - grid.origin_x) / grid.cell - 0.5);
+            if (last < 0.0 || first > static_cast<double>(grid.nx) - 1.0) {
+                return false;
+            }
+            ix0 = static_cast<std::size_t>(std::max(0.0, first));
+            ix1 = static_cast<std::size_t>(std::min(static_cast<double>(grid.nx) - 1.0, last));
+            return true;
+        };
         for (std::size_t iy = y0; iy < y1; ++iy) {
             const double y = grid.origin_y + (static_cast<double>(iy) + 0.5) * grid.cell;
             for (const auto& face : faces) {
@@ -550,14 +1229,11 @@ private:
                 if (!detail::lit_span(face, y, lo, hi)) {
                     continue;
                 }
-                const double first = std::ceil((lo - grid.origin_x) / grid.cell - 0.5);
-                const double last = std::floor((hi - grid.origin_x) / grid.cell - 0.5);
-                if (last < 0.0 || first > static_cast<double>(grid.nx) - 1.0) {
+                std::size_t ix0 = 0;
+                std::size_t ix1 = 0;
+                if (!span_of(lo, hi, ix0, ix1)) {
                     continue;
                 }
-                const auto ix0 = static_cast<std::size_t>(std::max(0.0, first));
-                const auto ix1 =
-                    static_cast<std::size_t>(std::min(static_cast<double>(grid.nx) - 1.0, last));
                 const double plane = face.offset - dot(face.normal, face.image);
                 for (std::size_t ix = ix0; ix <= ix1; ++ix) {
                     if (!grid.is_service(ix, iy)) {
@@ -574,14 +1250,343 @@ private:
                     if (!(s > 0.0 && s < 1.0)) {
                         continue;
                     }
-                    // The span is the exact projection of the clipped triangle, so p lies in the
+                    // The span is the exact projection of the clipped triangle, so q lies in the
                     // triangle up to rounding on its edges; no separate inside test is needed.
-                    const Vec3 p = face.image + d * s;
-                    legs.push(tx, p, rx, slot(ix, iy), face.gamma2 * friis_k / dot(d, d));
+                    const Vec3 q = face.image + d * s;
+                    const double d2 = dot(d, d);
+                    const double gamma2 =
+                        face.gamma2 >= 0.0
+                            ? face.gamma2
+                            : response_.reflectance(face.material, std::abs(denom) / std::sqrt(d2));
+                    detail::PathCandidate c;
+                    c.point[0] = tx;
+                    c.point[1] = q;
+                    c.point[2] = rx;
+                    c.legs = 2;
+                    c.budget = budget1;
+                    c.slot = slot(ix, iy);
+                    c.gain = gamma2 * friis_k / d2;
+                    pipeline.push(c);
+                }
+            }
+            for (const auto& chain : chains) {
+                if (y < chain.lit_min_y || y > chain.lit_max_y) {
+                    continue;
+                }
+                double lo = 0.0;
+                double hi = 0.0;
+                if (!detail::polygon_span(chain.lit, chain.lit_count, y, lo, hi)) {
+                    continue;
+                }
+                std::size_t ix0 = 0;
+                std::size_t ix1 = 0;
+                if (!span_of(lo, hi, ix0, ix1)) {
+                    continue;
+                }
+                for (std::size_t ix = ix0; ix <= ix1; ++ix) {
+                    if (!grid.is_service(ix, iy)) {
+                        continue;
+                    }
+                    const Vec3 rx{grid.origin_x + (static_cast<double>(ix) + 0.5) * grid.cell, y,
+                                  rx_z};
+                    detail::PathCandidate c;
+                    if (chain_candidate(tx, rx, chain, friis_k, c)) {
+                        c.slot = slot(ix, iy);
+                        pipeline.push(c);
+                    }
                 }
             }
         }
-        legs.finish();
+        pipeline.finish();
+    }
+
+    //! The path of `chain` from tx to rx: bounce points found backwards from the receiver (each
+    //! on its plane, between the image before it and the next point), the gain over the
+    //! unfolded length with each bounce's reflectance. False when a point falls off its segment
+    //! (rounding at the edge of the lit region).
+    [[nodiscard]] bool chain_candidate(Vec3 tx,
+                                       Vec3 rx,
+                                       const detail::Chain& chain,
+                                       double friis_k,
+                                       detail::PathCandidate& c) const noexcept {
+        const std::size_t k = chain.order;
+        c.point[0] = tx;
+        c.point[k + 1] = rx;
+        Vec3 next = rx;
+        for (std::size_t i = k; i-- > 0;) {
+            const detail::Bounce& b = chain.bounce[i];
+            const Vec3 from = b.image;  // image after bounce i: the segment image -> next
+            const Vec3 d = next - from;
+            const double denom = dot(b.normal, d);
+            if (std::abs(denom) < 1e-12) {
+                return false;
+            }
+            const double s = (b.offset - dot(b.normal, from)) / denom;
+            if (!(s > 0.0 && s < 1.0)) {
+                return false;
+            }
+            next = from + d * s;
+            c.point[i + 1] = next;
+        }
+        const Vec3 d = rx - chain.bounce[k - 1].image;
+        double gain = friis_k / dot(d, d);
+        if (chain.gamma2 >= 0.0) {
+            gain *= chain.gamma2;
+        } else {
+            for (std::size_t i = 0; i < k; ++i) {
+                const detail::Bounce& b = chain.bounce[i];
+                const Vec3 in = c.point[i + 1] - c.point[i];
+                const double cos_theta = std::abs(dot(b.normal, in)) / norm(in);
+                gain *= b.reflector == detail::Bounce::ground
+                            ? response_.half_space_reflectance(b.material, cos_theta)
+                            : response_.reflectance(b.material, cos_theta);
+            }
+        }
+        c.legs = static_cast<std::uint8_t>(k + 1);
+        c.leg = 0;
+        c.budget = static_cast<std::uint8_t>(std::min<int>(
+            params_.propagation.crossing_budget(static_cast<int>(k)), CrossingHits::capacity - 1));
+        c.gain = gain;
+        return true;
+    }
+
+    //! Every chain of two or three bounces (faces and the ground) that lights part of the
+    //! receiver plane, for a transmitter at tx (file comment): grown bounce by bounce from the
+    //! first-order apertures, each next face found in the cone of the current aperture.
+    [[nodiscard]] std::vector<detail::Chain> grow_chains(Vec3 tx) const {
+        using detail::Bounce;
+        using detail::Partial;
+        const Propagation& p = params_.propagation;
+        const double gz = cells_->ground_z();
+        std::vector<Partial> current;
+        // First bounces: every face the transmitter sees the reflecting side of, and the ground.
+        for (std::uint32_t i = 0; i < reflectors_.size(); ++i) {
+            const detail::Reflector& r = reflectors_[i];
+            const double dist = dot(r.normal, tx) - r.offset;
+            if (std::abs(dist) < 1e-6 || (r.side > 0 && dist < 0.0) || (r.side < 0 && dist > 0.0)) {
+                continue;
+            }
+            Partial c;
+            c.order = 1;
+            c.bounce[0] = {i, r.normal, r.offset, tx - r.normal * (2.0 * dist), r.material};
+            c.aperture.n = 3;
+            std::copy(r.corners.begin(), r.corners.end(), c.aperture.v.begin());
+            current.push_back(c);
+        }
+        if (p.ground_reflection && tx.z > gz) {
+            Partial c;
+            c.order = 1;
+            c.bounce[0] = {Bounce::ground, Vec3{0.0, 0.0, 1.0}, gz,
+                           Vec3{tx.x, tx.y, 2.0 * gz - tx.z}, scene_->ground_material};
+            c.unbounded = true;
+            current.push_back(c);
+        }
+        std::vector<detail::Chain> out;
+        const int last_order = p.reflections();
+        for (int order = 2; order <= last_order; ++order) {
+            std::vector<Partial> next;
+            for (const Partial& c : current) {
+                extend(c, order < last_order, next, out);
+            }
+            current = std::move(next);
+        }
+        return out;
+    }
+
+    //! Extends partial chain c by one bounce, off every face its cone reaches and off the
+    //! ground; lit results go to `out`, and (when `keep`) every result to `next` for further
+    //! growth.
+    void extend(const detail::Partial& c,
+                bool keep,
+                std::vector<detail::Partial>& next,
+                std::vector<detail::Chain>& out) const {
+        using detail::Bounce;
+        using detail::HalfSpace;
+        using detail::Polygon3;
+        const Propagation& p = params_.propagation;
+        const double gz = cells_->ground_z();
+        const Bounce& last = c.bounce[c.order - 1];
+        const Vec3 image = last.image;
+        // The cone beyond the aperture: beyond its plane (the side away from the image), inside
+        // the planes through the image and each aperture edge.
+        std::array<HalfSpace, 17> planes{};
+        std::size_t plane_count = 0;
+        const double image_side = dot(last.normal, image) - last.offset;
+        const double beyond = image_side > 0.0 ? -1.0 : 1.0;
+        planes[plane_count++] = {last.normal * beyond, last.offset * beyond + 1e-6};
+        detail::Box3 bound = scene_box_;
+        if (!c.unbounded) {
+            Vec3 centre{};
+            for (std::size_t i = 0; i < c.aperture.n; ++i) {
+                centre += c.aperture.v[i];
+            }
+            centre = centre / static_cast<double>(c.aperture.n);
+            for (std::size_t i = 0; i < c.aperture.n; ++i) {
+                const Vec3 a = c.aperture.v[i] - image;
+                const Vec3 b = c.aperture.v[(i + 1) % c.aperture.n] - image;
+                Vec3 n = cross(a, b);
+                const double len = norm(n);
+                if (!(len > 0.0)) {
+                    continue;
+                }
+                n = n / len;
+                if (dot(n, centre - image) < 0.0) {
+                    n = -n;
+                }
+                planes[plane_count++] = {n, dot(n, image)};
+            }
+            bound = cone_bound(image, c.aperture);
+        }
+        const auto add = [&](const Bounce& b, const Polygon3& aperture, bool unbounded) {
+            detail::Partial grown = c;
+            grown.bounce[c.order] = b;
+            grown.order = c.order + 1;
+            grown.aperture = aperture;
+            grown.unbounded = unbounded;
+            detail::Chain chain;
+            if (light(grown, chain)) {
+                out.push_back(chain);
+            }
+            if (keep) {
+                next.push_back(grown);
+            }
+        };
+        if (p.wall_reflections) {
+            tree_.query(bound, std::span(planes.data(), plane_count), [&](std::uint32_t i) {
+                if (i == last.reflector) {
+                    return;
+                }
+                const detail::Reflector& r = reflectors_[i];
+                const double dist = dot(r.normal, image) - r.offset;
+                if (std::abs(dist) < 1e-6 || (r.side > 0 && dist < 0.0) ||
+                    (r.side < 0 && dist > 0.0)) {
+                    return;
+                }
+                Polygon3 a;
+                Polygon3 b;
+                a.n = 3;
+                std::copy(r.corners.begin(), r.corners.end(), a.v.begin());
+                for (std::size_t k = 0; k < plane_count && a.n >= 3; ++k) {
+                    detail::clip_plane(a, planes[k].normal, planes[k].offset, b);
+                    std::swap(a, b);
+                }
+                if (a.n < 3 || detail::polygon_area2(a) < 1e-6) {
+                    return;
+                }
+                add({i, r.normal, r.offset, image - r.normal * (2.0 * dist), r.material}, a, false);
+            });
+        }
+        if (p.ground_reflection && last.reflector != Bounce::ground && !c.unbounded &&
+            image.z > gz) {
+            // The ground lit through the aperture: its central projection from the image onto
+            // z = ground_z, of the aperture's part below the image (rays going down).
+            Polygon3 below;
+            detail::clip_plane(c.aperture, {0.0, 0.0, -1.0}, -(image.z - 1e-3), below);
+            Polygon3 ground;
+            ground.n = 0;
+            for (std::size_t i = 0; i < below.n; ++i) {
+                const Vec3 w = below.v[i];
+                const double s = (gz - image.z) / (w.z - image.z);
+                ground.v[ground.n++] = image + (w - image) * s;
+            }
+            if (ground.n >= 3 && detail::polygon_area2(ground) > 1e-6) {
+                add({Bounce::ground, Vec3{0.0, 0.0, 1.0}, gz,
+                     Vec3{image.x, image.y, 2.0 * gz - image.z}, scene_->ground_material},
+                    ground, false);
+            }
+        }
+    }
+
+    //! A conservative box around the part of the cone from `image` through `aperture` that lies
+    //! above the ground and below the tallest roof: the aperture and where the rays through its
+    //! corners leave that slab, when they all leave through the same plane; the scene's box
+    //! otherwise.
+    [[nodiscard]] detail::Box3 cone_bound(Vec3 image, const detail::Polygon3& aperture) const {
+        const double gz = cells_->ground_z();
+        detail::Box3 box;
+        int exit_plane = 0;  // -1 ground, +1 top
+        for (std::size_t i = 0; i < aperture.n; ++i) {
+            const Vec3 w = aperture.v[i];
+            const Vec3 u = w - image;
+            box.add(w);
+            int plane = 0;
+            double s = 0.0;
+            if (u.z < -1e-9) {
+                plane = -1;
+                s = (gz - w.z) / u.z;
+            } else if (u.z > 1e-9) {
+                plane = 1;
+                s = (top_z_ - w.z) / u.z;
+            } else {
+                return scene_box_;
+            }
+            if (exit_plane != 0 && plane != exit_plane) {
+                return scene_box_;
+            }
+            exit_plane = plane;
+            box.add(w + u * std::max(0.0, s));
+        }
+        detail::Box3 clipped;
+        clipped.lo = {std::max(box.lo.x, scene_box_.lo.x), std::max(box.lo.y, scene_box_.lo.y),
+                      std::max(box.lo.z, scene_box_.lo.z)};
+        clipped.hi = {std::min(box.hi.x, scene_box_.hi.x), std::min(box.hi.y, scene_box_.hi.y),
+                      std::min(box.hi.z, scene_box_.hi.z)};
+        return clipped;
+    }
+
+    //! Fills `chain` from partial `c` with the region of the receiver plane it lights: the last
+    //! aperture's part strictly between the receiver height and the last image's height,
+    //! projected from the image. False when that region is empty.
+    [[nodiscard]] bool light(const detail::Partial& c, detail::Chain& chain) const {
+        const double rx_z = cells_->receiver_z();
+        const detail::Bounce& last = c.bounce[c.order - 1];
+        const Vec3 image = last.image;
+        constexpr double margin = 0.01;
+        if (std::abs(image.z - rx_z) <= margin || c.unbounded) {
+            return false;
+        }
+        const double up = image.z > rx_z ? 1.0 : -1.0;
+        detail::Polygon3 a;
+        detail::Polygon3 b;
+        // Keep rx_z < z < image.z (image above) or image.z < z < rx_z (image below).
+        detail::clip_plane(c.aperture, {0.0, 0.0, up}, up * (rx_z + up * 1e-6), a);
+        detail::clip_plane(a, {0.0, 0.0, -up}, -up * (image.z - up * margin), b);
+        if (b.n < 3) {
+            return false;
+        }
+        chain.bounce = c.bounce;
+        chain.order = c.order;
+        chain.lit_count = b.n;
+        chain.lit_min_y = std::numeric_limits<double>::infinity();
+        chain.lit_max_y = -std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < b.n; ++k) {
+            const Vec3 v = b.v[k];
+            const double s = (rx_z - image.z) / (v.z - image.z);
+            const double x = image.x + s * (v.x - image.x);
+            const double y = image.y + s * (v.y - image.y);
+            chain.lit[k] = {x, y};
+            chain.lit_min_y = std::min(chain.lit_min_y, y);
+            chain.lit_max_y = std::max(chain.lit_max_y, y);
+        }
+        const ServiceGrid& grid = scene_->grid;
+        if (chain.lit_max_y < grid.origin_y || chain.lit_min_y > grid.origin_y + grid.depth()) {
+            return false;
+        }
+        chain.gamma2 = 1.0;
+        for (std::size_t i = 0; i < c.order; ++i) {
+            const detail::Bounce& bounce = c.bounce[i];
+            const double g = response_.model() == MaterialModel::itu
+                                 ? -1.0
+                                 : (bounce.reflector == detail::Bounce::ground
+                                        ? response_.half_space_reflectance(bounce.material, 1.0)
+                                        : response_.reflectance(bounce.material, 1.0));
+            if (g < 0.0) {
+                chain.gamma2 = -1.0;
+                break;
+            }
+            chain.gamma2 *= g;
+        }
+        return true;
     }
 
     const Scene* scene_;
@@ -589,7 +1594,12 @@ private:
     const ServiceCells* cells_;
     ThreadPool* pool_;
     A2gParams params_;
-    bool cull_;
+    SurfaceResponse response_;
+    std::vector<Material> surfaces_;
+    std::vector<detail::Reflector> reflectors_;
+    detail::ReflectorTree tree_;
+    detail::Box3 scene_box_;
+    double top_z_ = 0.0;
 };
 
 // ---- Cache ----------------------------------------------------------------------------------
