@@ -3,6 +3,7 @@
 #ifndef WONDER_APPS_WONDER_COMMON_HPP
 #define WONDER_APPS_WONDER_COMMON_HPP
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -231,6 +232,9 @@ struct EpisodeOptions {
     long long k_dep = 2;
     long long rounds = 3;
     long long threads = 0;
+    std::string propagation = "default";  //!< a Propagation preset (physics/propagation.hpp)
+    std::string materials;                //!< paper, scene or itu; empty: the preset's
+    long long reflection_order = 0;       //!< 1..3 overrides the preset's; 0 keeps it
     //! Folder of the learned methods' model files (wonder.wnn, wonder-stage2.wnn,
     //! wonder-dr.wnn); default: the weights shipped with wonder.
     std::string models = default_models_dir();
@@ -269,6 +273,17 @@ struct EpisodeOptions {
         app.add_option("--rounds", rounds, "R, negotiation rounds")->capture_default_str();
         app.add_option("--threads", threads, "ray-tracing threads (0: all cores)")
             ->capture_default_str();
+        app.add_option("--propagation", propagation,
+                       "A2G mechanisms: default (LoS, one reflection, transmission, rooftop "
+                       "diffraction), sionna (Sionna RT's radio-map defaults: up to 3 "
+                       "reflections, no diffraction; slow), first-order (the field before "
+                       "issue 10)")
+            ->capture_default_str();
+        app.add_option("--materials", materials,
+                       "material model: paper (height rule, constant coefficients), scene (the "
+                       "file's materials, constant coefficients; the default), itu (P.2040)");
+        app.add_option("--reflection-order", reflection_order,
+                       "most reflections per path, 1-3 (default: the preset's)");
     }
 
     static std::size_t count(long long v, const char* name, long long lo, long long hi) {
@@ -298,6 +313,17 @@ struct EpisodeOptions {
         RadioEnvironmentParams p;
         p.mobility.horizon = count(horizon, "--horizon", 1, 16);
         p.threads = count(threads, "--threads", 0, 256);
+        p.a2g.propagation = Propagation::from_name(propagation);
+        if (!materials.empty()) {
+            p.a2g.propagation.materials = material_model_from_name(materials);
+        }
+        if (reflection_order != 0) {
+            p.a2g.propagation.reflection_order =
+                static_cast<int>(count(reflection_order, "--reflection-order", 1, 3));
+            p.a2g.propagation.max_depth =
+                std::max(p.a2g.propagation.max_depth, p.a2g.propagation.reflection_order);
+        }
+        p.a2g.propagation.validate();
         return p;
     }
     void validate() const {

@@ -68,7 +68,15 @@ int cmd_run(const RunOptions& options) {
     RadioEnvironment env(make_scene(o.scene), o.episode.env_params());
     make_dir(o.out);
     std::vector<Panel> panels;
+    // Share of service cells no UAV reaches at all (no path of any kind), per step.
+    std::vector<double> dark(config.warmup_steps + config.method_steps + 1, 0.0);
     const auto on_step = [&](const StepRecord& s, std::size_t total) {
+        if (s.step < dark.size()) {
+            const auto t = env.field().total();
+            dark[s.step] = t.empty() ? 0.0
+                                     : static_cast<double>(std::count(t.begin(), t.end(), 0.0)) /
+                                           static_cast<double>(t.size());
+        }
         char tail[96];
         std::snprintf(tail, sizeof tail, "t=%zu %s J=%.4f C=%.2f", s.step, to_string(s.phase),
                       s.metrics.score, s.connectivity);
@@ -118,6 +126,9 @@ int cmd_run(const RunOptions& options) {
                {"commits", commits},
                {"guard_repairs", repaired},
                {"bits_on_air", bits},
+               {"propagation", env.params().a2g.propagation.summary()},
+               {"dark_share_after_warmup", dark[w.step]},
+               {"dark_share_final", dark[f.step]},
                {"episode_json", (fs::path(o.out) / "episode.json").string()},
                {"png", png}};
         std::cout << s.dump(2) << "\n";
@@ -146,8 +157,11 @@ int cmd_run(const RunOptions& options) {
                 mw_to_dbm(w.metrics.raw[6]), mw_to_dbm(f.metrics.raw[6]), f.metrics.normalised[6]);
     std::printf("| 5th-percentile rate | %.4g Mbit/s | %.4g Mbit/s | |\n", w.metrics.rate_p5 * 1e-6,
                 f.metrics.rate_p5 * 1e-6);
+    std::printf("| service cells with no signal path | %.2f %% | %.2f %% | |\n",
+                100.0 * dark[w.step], 100.0 * dark[f.step]);
     std::printf("| **balanced score J** | %.4f | **%.4f** | |\n\n", w.metrics.score,
                 f.metrics.score);
+    std::printf("propagation: %s\n", env.params().a2g.propagation.summary().c_str());
     std::printf("C = 1 at every synchronisation state: %s (min %.2f)\n",
                 result.connected_at_every_sync() ? "yes" : "NO", result.min_sync_connectivity());
     std::printf(
