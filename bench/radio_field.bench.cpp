@@ -5,13 +5,24 @@
 // - reflection legs: Embree's rtcOccluded1M stream vs coherent 16-ray packets;
 // - one gain map: direct + ground only, with first-order wall reflections, and the naive image
 //   method (every face against every cell);
+// - one gain map per propagation preset (first-order, default, sionna), and on meshes: the
+//   same city as a loaded mesh (outer sides found by parity, and faces reflecting on both
+//   sides as before issue 10), subdivided into 16 times the triangles, and Sionna's etoile;
+// - the new mechanisms' inner loops against plain baselines: the crossings of every direct
+//   segment (one packet traversal vs the closest-hit loop), the roof edges of every path
+//   (radials shared by the cells vs a walk along every cell's own line);
 // - ten gain maps to the seven metrics: full recomputation vs the incremental one-UAV update
 //   (RadioField::preview_replace_blocks + IncrementalMetrics), each against its scalar
 //   baseline (cell-by-cell combination, compute_metrics_reference);
 // - the gain-map cache: hit vs miss.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <span>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -19,6 +30,7 @@
 #include <wonder/core/rng.hpp>
 #include <wonder/physics/a2g_field.hpp>
 #include <wonder/physics/city_generator.hpp>
+#include <wonder/physics/io/scene_file.hpp>
 #include <wonder/physics/metrics.hpp>
 #include <wonder/swarm/mobility.hpp>
 
@@ -141,7 +153,8 @@ BENCHMARK(BM_Legs_Packets16)->Unit(benchmark::kMillisecond)->UseRealTime();
 void gain_map(benchmark::State& state, bool walls) {
     World& w = world();
     A2gParams p;
-    p.wall_reflections = walls;
+    p.propagation = Propagation::first_order();
+    p.propagation.wall_reflections = walls;
     const GainMapBuilder b(w.scene, w.tracer, w.cells, state.range(0) == 1 ? w.one : w.two, p);
     for (auto _ : state) {
         benchmark::DoNotOptimize(b.build(tx).gain.data());
@@ -163,8 +176,12 @@ void BM_GainMap_NaiveImageMethod(benchmark::State& state) {
     for (auto _ : state) {
         std::vector<double> gain(w.cells.size(), 0.0);
         physics::detail::ImageFace face;
+        physics::detail::Reflector r;
         for (std::size_t t = 0; t < w.scene.mesh.size(); ++t) {
-            if (!physics::detail::prepare_face(w.scene.mesh, t, tx, rx_z, face)) {
+            const Material m = w.scene.mesh.triangle_material[t];
+            const double g = reflection_coefficient(m);
+            if (!physics::detail::make_reflector(w.scene.mesh, t, m, 0, r) ||
+                !physics::detail::prepare_face(r, tx, rx_z, g * g, face)) {
                 continue;
             }
             for (std::size_t k = 0; k < w.cells.size(); ++k) {
@@ -187,6 +204,238 @@ void BM_GainMap_NaiveImageMethod(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_GainMap_NaiveImageMethod)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+// One gain map per propagation preset on the default city, 2 threads (what an episode runs).
+void BM_GainMap_Preset(benchmark::State& state) {
+    World& w = world();
+    static const char* const names[] = {"first-order", "default", "sionna"};
+    A2gParams p;
+    p.propagation = Propagation::from_name(names[state.range(0)]);
+    const GainMapBuilder b(w.scene, w.tracer, w.cells, state.range(1) == 1 ? w.one : w.two, p);
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(b.build(tx).gain.data());
+    }
+    state.SetLabel(names[state.range(0)]);
+}
+BENCHMARK(BM_GainMap_Preset)
+    ->Args({0, 2})
+    ->Args({1, 2})
+    ->Args({2, 2})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The default city as loaded meshes would give it, and Sionna's etoile: a mesh scene's map
+// against the footprint scene's at the same cell count (issue 10 item 4).
+struct Meshes {
+    Meshes()
+        : city(generate_city(0)),
+          as_mesh(scene_from_mesh("city-0 mesh", city.mesh, city.grid, city.gateway, 0.0)),
+          fine(subdivided()),
+          etoile(load_scene(std::string(WONDER_DATA_DIR) + "/sionna-etoile/etoile.xml").scene),
+          pool(2) {}
+    Scene subdivided() const {
+        // Every triangle split in 4 at its edge midpoints, twice: 16 times the triangles, the
+        // same surfaces (an OSM-derived mesh of 30 000 triangles).
+        TriangleMesh m = city.mesh;
+        for (int pass = 0; pass < 2; ++pass) {
+            TriangleMesh out;
+            for (std::size_t t = 0; t < m.size(); ++t) {
+                const auto c = m.corners(t);
+                const std::uint32_t a = out.add_vertex(c[0]);
+                const std::uint32_t b = out.add_vertex(c[1]);
+                const std::uint32_t d = out.add_vertex(c[2]);
+                const std::uint32_t ab = out.add_vertex((c[0] + c[1]) * 0.5);
+                const std::uint32_t bd = out.add_vertex((c[1] + c[2]) * 0.5);
+                const std::uint32_t da = out.add_vertex((c[2] + c[0]) * 0.5);
+                const Material mat = m.triangle_material[t];
+                out.add_triangle(a, ab, da, mat);
+                out.add_triangle(ab, b, bd, mat);
+                out.add_triangle(da, bd, d, mat);
+                out.add_triangle(ab, bd, da, mat);
+            }
+            m = std::move(out);
+        }
+        return scene_from_mesh("city-0 x16", std::move(m), city.grid, city.gateway, 0.0);
+    }
+    Scene city;
+    Scene as_mesh;
+    Scene fine;
+    Scene etoile;
+    ThreadPool pool;
+};
+Meshes& meshes() {
+    static Meshes m;
+    return m;
+}
+void mesh_map(benchmark::State& state, const Scene& scene, bool first_order, bool outer_only) {
+    Meshes& m = meshes();
+    const EmbreeScene tracer(scene.mesh);
+    const ServiceCells cells(scene.grid, scene.ground_z);
+    A2gParams p;
+    if (first_order) {
+        p.propagation = Propagation::first_order();
+    }
+    p.propagation.outer_side_only = outer_only;
+    const GainMapBuilder b(scene, tracer, cells, m.pool, p);
+    const auto centre = scene.grid.centre();
+    const Vec3 at{centre[0] + 5.0, centre[1] + 5.0, scene.ground_z + 70.0};
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(b.build(at).gain.data());
+    }
+    state.counters["cells"] = static_cast<double>(cells.size());
+    state.counters["triangles"] = static_cast<double>(scene.mesh.size());
+}
+void BM_MeshMap_CityFootprints(benchmark::State& s) {
+    mesh_map(s, meshes().city, s.range(0) == 0, true);
+}
+void BM_MeshMap_CityMesh(benchmark::State& s) {
+    mesh_map(s, meshes().as_mesh, s.range(0) == 0, true);
+}
+void BM_MeshMap_CityMeshBothSides(benchmark::State& s) {
+    mesh_map(s, meshes().as_mesh, s.range(0) == 0, false);
+}
+void BM_MeshMap_CityMeshX16(benchmark::State& s) {
+    mesh_map(s, meshes().fine, s.range(0) == 0, true);
+}
+void BM_MeshMap_Etoile(benchmark::State& s) {
+    mesh_map(s, meshes().etoile, s.range(0) == 0, true);
+}
+void BM_MeshMap_EtoileBothSides(benchmark::State& s) {
+    mesh_map(s, meshes().etoile, s.range(0) == 0, false);
+}
+// Arg 0: first-order field, 1: the default propagation.
+BENCHMARK(BM_MeshMap_CityFootprints)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MeshMap_CityMesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MeshMap_CityMeshBothSides)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MeshMap_CityMeshX16)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MeshMap_Etoile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MeshMap_EtoileBothSides)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The crossings of every direct segment of a map (what transmission needs), one thread: 16-ray
+// packet traversals with a limit of 3 against the closest-hit loop of crossings().
+std::vector<Segment> direct_segments(const World& w) {
+    std::vector<Segment> out;
+    for (std::size_t k = 0; k < w.cells.size(); ++k) {
+        out.push_back({w.cells.receiver(k), tx});
+    }
+    return out;
+}
+void BM_Transmission_Crossings16(benchmark::State& state) {
+    World& w = world();
+    const auto segs = direct_segments(w);
+    std::array<std::uint8_t, 16> active{};
+    active.fill(1);
+    std::array<std::uint8_t, 16> limit{};
+    limit.fill(3);
+    std::array<CrossingHits, 16> hits{};
+    for (auto _ : state) {
+        std::size_t total = 0;
+        for (std::size_t k = 0; k < segs.size(); k += 16) {
+            const std::size_t n = std::min<std::size_t>(16, segs.size() - k);
+            w.tracer.crossings16(std::span(segs).subspan(k, n), active, limit, hits);
+            for (std::size_t j = 0; j < n; ++j) {
+                total += hits[j].count;
+            }
+        }
+        benchmark::DoNotOptimize(total);
+    }
+}
+void BM_Transmission_ClosestHitLoop(benchmark::State& state) {
+    World& w = world();
+    const auto segs = direct_segments(w);
+    std::vector<Crossing> scratch;
+    for (auto _ : state) {
+        std::size_t total = 0;
+        for (const auto& s : segs) {
+            w.tracer.crossings(s, scratch);
+            total += scratch.size();
+        }
+        benchmark::DoNotOptimize(total);
+    }
+}
+BENCHMARK(BM_Transmission_Crossings16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Transmission_ClosestHitLoop)->Unit(benchmark::kMillisecond);
+
+// The roof edges of every cell's path to the UAV (what diffraction needs), one thread: the
+// radial profile (one walk per radial, shared by the cells near it) against a walk along every
+// cell's own line.
+void BM_Diffraction_Radial(benchmark::State& state) {
+    World& w = world();
+    std::vector<PlanePoint> edges;
+    for (auto _ : state) {
+        RadialProfile radial;
+        radial.build(w.scene.grid, 0.0, tx.x, tx.y, [](std::size_t n, auto&& body) {
+            for (std::size_t i = 0; i < n; ++i) {
+                body(i);
+            }
+        });
+        std::size_t total = 0;
+        for (std::size_t k = 0; k < w.cells.size(); ++k) {
+            const Vec3 rx = w.cells.receiver(k);
+            radial.edges(rx.x, rx.y, rx.z, tx.z, 1.5, edges);
+            total += edges.size();
+        }
+        benchmark::DoNotOptimize(total);
+    }
+}
+void BM_Diffraction_CellWalk(benchmark::State& state) {
+    World& w = world();
+    const ServiceGrid& g = w.scene.grid;
+    std::vector<PlanePoint> edges;
+    for (auto _ : state) {
+        std::size_t total = 0;
+        for (std::size_t k = 0; k < w.cells.size(); ++k) {
+            const Vec3 rx = w.cells.receiver(k);
+            // Amanatides-Woo through every cell from rx to tx, a step at every roof change.
+            edges.clear();
+            const double len = std::hypot(tx.x - rx.x, tx.y - rx.y);
+            const double ux = (tx.x - rx.x) / len;
+            const double uy = (tx.y - rx.y) / len;
+            const double fx = (rx.x - g.origin_x) / g.cell;
+            const double fy = (rx.y - g.origin_y) / g.cell;
+            auto ix = static_cast<long>(fx);
+            auto iy = static_cast<long>(fy);
+            const double inf = std::numeric_limits<double>::infinity();
+            double nx = ux > 0   ? (static_cast<double>(ix) + 1 - fx) * g.cell / ux
+                        : ux < 0 ? (static_cast<double>(ix) - fx) * g.cell / ux
+                                 : inf;
+            double ny = uy > 0   ? (static_cast<double>(iy) + 1 - fy) * g.cell / uy
+                        : uy < 0 ? (static_cast<double>(iy) - fy) * g.cell / uy
+                                 : inf;
+            const double dx = ux != 0 ? g.cell / std::abs(ux) : inf;
+            const double dy = uy != 0 ? g.cell / std::abs(uy) : inf;
+            double cur =
+                g.roof_height[static_cast<std::size_t>(iy) * g.nx + static_cast<std::size_t>(ix)];
+            for (;;) {
+                const double s = std::min(nx, ny);
+                if (!(s < len)) {
+                    break;
+                }
+                if (nx < ny) {
+                    ix += ux > 0 ? 1 : -1;
+                    nx += dx;
+                } else {
+                    iy += uy > 0 ? 1 : -1;
+                    ny += dy;
+                }
+                const double r = g.roof_height[static_cast<std::size_t>(iy) * g.nx +
+                                               static_cast<std::size_t>(ix)];
+                if (r != cur) {
+                    const double z = std::max(r, cur);
+                    if (z > rx.z + (tx.z - rx.z) * s / len - 1.5) {
+                        edges.push_back({s, z});
+                    }
+                    cur = r;
+                }
+            }
+            total += edges.size();
+        }
+        benchmark::DoNotOptimize(total);
+    }
+}
+BENCHMARK(BM_Diffraction_Radial)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Diffraction_CellWalk)->Unit(benchmark::kMillisecond);
 
 void BM_Field_FullRecompute(benchmark::State& state) {
     World& w = world();
