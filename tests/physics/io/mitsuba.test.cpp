@@ -188,10 +188,10 @@ TEST_CASE("Mitsuba XML: an unknown material warns and takes the height rule, not
     const LoadedScene loaded = load_mitsuba(dir / "scene.xml");
     const LoadReport& r = loaded.report;
     CHECK(r.unknown_materials == 1);
-    REQUIRE(r.warnings.size() == 1);
-    CHECK(contains(r.warnings[0], "scene.xml"));
-    CHECK(contains(r.warnings[0], "unobtainium"));
-    CHECK(contains(r.warnings[0], "height rule"));
+    // One warning names the material (others, on padding or the gateway, may follow).
+    CHECK(std::count_if(r.warnings.begin(), r.warnings.end(),
+                        [](const std::string& w) { return contains(w, "unobtainium"); }) == 1);
+    CHECK(warned(r, {"scene.xml", "unobtainium", "height rule"}));
     const Scene& s = loaded.scene;
     CHECK(s.buildings[0].material == Material::metal);  // 45 m: the height rule, not concrete
     CHECK(s.buildings[1].material == Material::marble);

@@ -111,10 +111,10 @@ v 30 10 5
 f 4 5 6
 )");
     const LoadedScene loaded = load_obj(dir / "two.obj");
-    REQUIRE(loaded.report.warnings.size() == 1);
-    CHECK(contains(loaded.report.warnings[0], "two.obj"));
-    CHECK(contains(loaded.report.warnings[0], "unobtainium"));
-    CHECK(contains(loaded.report.warnings[0], "1 group"));
+    const auto& w = loaded.report.warnings;
+    CHECK(std::count_if(w.begin(), w.end(),
+                        [](const std::string& x) { return contains(x, "unobtainium"); }) == 1);
+    CHECK(warned(loaded.report, {"two.obj", "unobtainium", "1 group"}));
     CHECK(loaded.scene.mesh.triangle_material[0] == Material::metal);  // 50 m
     CHECK(loaded.scene.mesh.triangle_material[1] == Material::wood);
 }
