@@ -226,6 +226,60 @@ struct ImageFace {
     double lit_max_y = 0.0;
 };
 
+//! For each band of 4 grid rows, the indices (ascending) of the lit regions whose y-range
+//! reaches one of its rows, in one array with offsets (band b: index[first[b] .. first[b + 1])).
+//! A map's rows then visit only the faces and chains that can light them instead of all of
+//! them, which is what a mesh of many small faces costs otherwise; the per-row test stays, so
+//! the rows see the same regions in the same order as before.
+struct BandLists {
+    std::vector<std::uint32_t> first;
+    std::vector<std::uint32_t> index;
+
+    //! The lists of `regions` (each with lit_min_y and lit_max_y) over the rows of `grid`. One
+    //! row of slack either side absorbs the rounding of the row bounds.
+    template <class Region>
+    void build(const std::vector<Region>& regions, const ServiceGrid& grid) {
+        const std::size_t bands = (grid.ny + 3) / 4;
+        first.assign(bands + 1, 0);
+        const auto band_range = [&](const Region& r, std::size_t& b0, std::size_t& b1) {
+            const double top = static_cast<double>(grid.ny) - 1.0;
+            const double r0 = std::ceil((r.lit_min_y - grid.origin_y) / grid.cell - 0.5) - 1.0;
+            const double r1 = std::floor((r.lit_max_y - grid.origin_y) / grid.cell - 0.5) + 1.0;
+            if (!(r0 <= r1) || r1 < 0.0 || r0 > top) {
+                return false;
+            }
+            b0 = static_cast<std::size_t>(std::max(0.0, r0)) / 4;
+            b1 = static_cast<std::size_t>(std::min(top, r1)) / 4;
+            return true;
+        };
+        std::size_t b0 = 0;
+        std::size_t b1 = 0;
+        for (const auto& r : regions) {
+            if (band_range(r, b0, b1)) {
+                for (std::size_t b = b0; b <= b1; ++b) {
+                    ++first[b + 1];
+                }
+            }
+        }
+        for (std::size_t b = 0; b < bands; ++b) {
+            first[b + 1] += first[b];
+        }
+        index.resize(first[bands]);
+        std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+        for (std::size_t i = 0; i < regions.size(); ++i) {
+            if (band_range(regions[i], b0, b1)) {
+                for (std::size_t b = b0; b <= b1; ++b) {
+                    index[fill[b]++] = static_cast<std::uint32_t>(i);
+                }
+            }
+        }
+    }
+    //! The regions of band b.
+    [[nodiscard]] std::span<const std::uint32_t> band(std::size_t b) const noexcept {
+        return std::span<const std::uint32_t>(index).subspan(first[b], first[b + 1] - first[b]);
+    }
+};
+
 //! Clips a convex polygon to z >= lo (keep_above) or z <= hi (!keep_above).
 inline std::size_t clip_z(const std::array<Vec3, 6>& in,
                           std::size_t n,
@@ -939,6 +993,10 @@ private:
         if (stats != nullptr) {
             stats->chains = chains.size();
         }
+        detail::BandLists face_bands;
+        face_bands.build(faces, grid);
+        detail::BandLists chain_bands;
+        chain_bands.build(chains, grid);
         const double gz = cells_->ground_z();
         const Vec3 ground_image{tx.x, tx.y, 2.0 * gz - tx.z};
         const detail::LegTracer legs(*tracer_, surfaces_, response_, p.interior_loss_db_per_m);
@@ -970,7 +1028,8 @@ private:
             if (!faces.empty() || !chains.empty()) {
                 detail::PathPipeline pipeline(legs, acc, stats != nullptr ? &paths : nullptr,
                                               counts);
-                reflections(tx, faces, chains, y0, y1, pipeline, slot);
+                reflections(tx, faces, face_bands.band(band), chains, chain_bands.band(band), y0,
+                            y1, pipeline, slot);
             }
             for (std::size_t iy = y0; iy < y1; ++iy) {
                 for (std::size_t ix = 0; ix < grid.nx; ++ix) {
@@ -1194,7 +1253,9 @@ private:
     template <class Slot>
     void reflections(Vec3 tx,
                      const std::vector<detail::ImageFace>& faces,
+                     std::span<const std::uint32_t> band_faces,
                      const std::vector<detail::Chain>& chains,
+                     std::span<const std::uint32_t> band_chains,
                      std::size_t y0,
                      std::size_t y1,
                      detail::PathPipeline& pipeline,
@@ -1220,7 +1281,8 @@ private:
         };
         for (std::size_t iy = y0; iy < y1; ++iy) {
             const double y = grid.origin_y + (static_cast<double>(iy) + 0.5) * grid.cell;
-            for (const auto& face : faces) {
+            for (const std::uint32_t f : band_faces) {
+                const auto& face = faces[f];
                 if (y < face.lit_min_y || y > face.lit_max_y) {
                     continue;
                 }
@@ -1269,7 +1331,8 @@ private:
                     pipeline.push(c);
                 }
             }
-            for (const auto& chain : chains) {
+            for (const std::uint32_t c : band_chains) {
+                const auto& chain = chains[c];
                 if (y < chain.lit_min_y || y > chain.lit_max_y) {
                     continue;
                 }
