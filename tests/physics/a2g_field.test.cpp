@@ -195,6 +195,7 @@ TEST_CASE("back-face culling on extruded scenes changes nothing without transmis
     ThreadPool pool(2);
     A2gParams p;
     p.propagation = Propagation::first_order();
+    p.propagation.outer_side_only = true;
     const GainMapBuilder culled(scene, tracer, cells, pool, p);
     p.propagation.outer_side_only = false;
     const GainMapBuilder full(scene, tracer, cells, pool, p);

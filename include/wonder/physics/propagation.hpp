@@ -70,13 +70,17 @@ struct Propagation {
     //! diffraction over rooftops on (file comment).
     [[nodiscard]] static Propagation defaults() { return Propagation{}; }
     //! LoS and first-order reflections off faces and the ground: the field of every number
-    //! measured before issue 10 (tests check it reproduces those maps).
+    //! measured before issue 10 (tests check it reproduces those maps). Faces reflect on both
+    //! sides, as they did: on closed meshes and extruded scenes that is the outer-side map
+    //! (tested), but on meshes that are not closed (Sionna's etoile: 612 of 13 096 faces have
+    //! no decidable outer side, and some solids overlap) culling changes 1-3 % of the cells.
     [[nodiscard]] static Propagation first_order() {
         Propagation p;
         p.reflection_order = 1;
         p.max_depth = 1;
         p.transmission = false;
         p.diffraction = false;
+        p.outer_side_only = false;
         return p;
     }
 
