@@ -1331,8 +1331,8 @@ private:
                     pipeline.push(c);
                 }
             }
-            for (const std::uint32_t c : band_chains) {
-                const auto& chain = chains[c];
+            for (const std::uint32_t index : band_chains) {
+                const auto& chain = chains[index];
                 if (y < chain.lit_min_y || y > chain.lit_max_y) {
                     continue;
                 }
