@@ -11,9 +11,11 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@
 
 #include <wonder/core/rng.hpp>
 #include <wonder/physics/a2g_field.hpp>
+#include <wonder/physics/io/scene_file.hpp>
 #include <wonder/physics/metrics.hpp>
 
 #include "physics/closed_forms.hpp"
@@ -456,6 +459,35 @@ TEST_CASE("the first-order configuration reproduces the maps measured before iss
             CHECK(fnv1a(builder.build(positions[i]).gain) == expected[i]);
         }
     }
+}
+
+TEST_CASE("first-order meshes reflect on both sides as before issue 10, not on parity sides") {
+    // Sionna's etoile is not a set of closed solids: parity leaves some faces undecided and
+    // decides others that the old code let reflect on both sides. first_order() must give the
+    // both-sides map there (what every earlier etoile number was measured with).
+    const Scene s = load_scene(std::string(WONDER_DATA_DIR) + "/sionna-etoile/etoile.xml").scene;
+    REQUIRE_FALSE(s.has_footprints());
+    const EmbreeScene tracer(s.mesh);
+    const ServiceCells cells(s.grid, s.ground_z);
+    ThreadPool pool(2);
+    A2gParams old;
+    old.propagation = Propagation::first_order();
+    A2gParams both = old;
+    both.propagation.outer_side_only = false;
+    A2gParams parity = old;
+    parity.propagation.parity_sides = true;
+    const GainMapBuilder b_old(s, tracer, cells, pool, old);
+    const GainMapBuilder b_both(s, tracer, cells, pool, both);
+    const GainMapBuilder b_parity(s, tracer, cells, pool, parity);
+    const auto c = s.grid.centre();
+    const Vec3 tx{c[0] - 150.0, c[1] - 60.0, s.ground_z + 70.0};
+    const auto m_old = b_old.build(tx).gain;
+    CHECK(m_old == b_both.build(tx).gain);
+    const auto m_parity = b_parity.build(tx).gain;
+    const auto differ = std::inner_product(m_old.begin(), m_old.end(), m_parity.begin(),
+                                           std::size_t{0}, std::plus<>(), std::not_equal_to<>());
+    CAPTURE(differ);
+    CHECK(differ > 0);  // the test sees the difference it guards against
 }
 
 TEST_CASE("outer sides found by parity match the extruded orientation") {

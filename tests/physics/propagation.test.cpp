@@ -27,8 +27,10 @@ TEST_CASE("presets mirror Sionna RT's radio-map defaults, ours adds diffraction"
     CHECK(old.reflections() == 1);
     CHECK(old.crossing_budget(0) == 0);
     CHECK_FALSE(old.diffraction);
-    CHECK_FALSE(old.outer_side_only);  // both sides reflect, as before issue 10
+    CHECK(old.outer_side_only);     // extruded scenes are culled, as before issue 10,
+    CHECK_FALSE(old.parity_sides);  // but loaded meshes reflect on both sides
     CHECK(ours.outer_side_only);
+    CHECK(ours.parity_sides);
     CHECK(Propagation::from_name("first-order").reflections() == 1);
     CHECK(Propagation::from_name("sionna").diffraction == false);
     CHECK(Propagation::from_name("default").diffraction);

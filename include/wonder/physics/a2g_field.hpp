@@ -913,7 +913,7 @@ public:
             if (scene.has_footprints()) {
                 // Extruded prisms face outwards by construction (scene.hpp).
                 std::fill(sides.begin(), sides.end(), detail::FaceSide{1});
-            } else {
+            } else if (p.parity_sides) {
                 sides = detail::outer_sides(mesh, tracer);
             }
         }

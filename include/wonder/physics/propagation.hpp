@@ -58,6 +58,10 @@ struct Propagation {
     //! which for a closed mesh gives the same map without transmission (tested) at about twice
     //! the work.
     bool outer_side_only = true;
+    //! With outer_side_only, how a loaded mesh's outer sides are found: by parity (on), or not
+    //! at all (off: its faces reflect on both sides, as before issue 10). Extruded scenes always
+    //! know theirs.
+    bool parity_sides = true;
 
     //! Sionna RT v1.2 radio-map defaults as far as they apply (file comment).
     [[nodiscard]] static Propagation sionna_rt() {
@@ -70,17 +74,18 @@ struct Propagation {
     //! diffraction over rooftops on (file comment).
     [[nodiscard]] static Propagation defaults() { return Propagation{}; }
     //! LoS and first-order reflections off faces and the ground: the field of every number
-    //! measured before issue 10 (tests check it reproduces those maps). Faces reflect on both
-    //! sides, as they did: on closed meshes and extruded scenes that is the outer-side map
+    //! measured before issue 10 (tests check it reproduces those maps). Loaded meshes reflect
+    //! on both sides of every face, as they did: on closed meshes that is the outer-side map
     //! (tested), but on meshes that are not closed (Sionna's etoile: 612 of 13 096 faces have
-    //! no decidable outer side, and some solids overlap) culling changes 1-3 % of the cells.
+    //! no decidable outer side, and some solids overlap) parity culling changes 1-3 % of the
+    //! cells. Extruded scenes are culled, as they were (the same map, tested).
     [[nodiscard]] static Propagation first_order() {
         Propagation p;
         p.reflection_order = 1;
         p.max_depth = 1;
         p.transmission = false;
         p.diffraction = false;
-        p.outer_side_only = false;
+        p.parity_sides = false;
         return p;
     }
 
