@@ -65,9 +65,9 @@ namespace detail {
 //! them (mesh.vertices is empty); place_parts moves them, rotated, recentred and converted to
 //! float, into mesh.vertices, after which `points` is empty and mesh is a complete TriangleMesh.
 struct MeshPart {
-    std::string name;          //!< the part's name in the file
-    std::vector<Vec3> points;  //!< vertices in file coordinates until place_parts
-    TriangleMesh mesh;         //!< triangles and materials; vertices after place_parts
+    std::string name;              //!< the part's name in the file
+    std::vector<Vec3> points;      //!< vertices in file coordinates until place_parts
+    TriangleMesh mesh;             //!< triangles and materials; vertices after place_parts
     bool material_filled = false;  //!< fill_unknown_materials gave it the height rule
 
     //! Appends a vertex in file coordinates and returns its index.
