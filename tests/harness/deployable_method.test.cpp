@@ -1,8 +1,10 @@
 // Deployable methods in episodes: the learned planner behind the link guard keeps C = 1 at every
 // synchronisation state without evaluating a plan, and its decisions do not change when the
 // simulator's radio field does (other reflection settings) for the same states.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -77,8 +79,8 @@ TEST_CASE("a deployable method decides the same when only the radio field change
     CAPTURE(seed);
     swarm::RadioEnvironmentParams truth = small_params();
     swarm::RadioEnvironmentParams other = small_params();
-    other.a2g.wall_reflections = false;
-    other.a2g.ground_reflection_coefficient = 0.9;
+    other.a2g.propagation.wall_reflections = false;
+    other.a2g.propagation.materials = physics::MaterialModel::itu;  // Fresnel ground
     swarm::RadioEnvironment a(small_scene(3), truth);
     swarm::RadioEnvironment b(small_scene(3), other);
     const LearnedBundle bundle = random_bundle(7);
@@ -115,4 +117,24 @@ TEST_CASE("fingerprints name what differs") {
     REQUIRE(d.size() == 2);
     CHECK(d[0] == "a2a.backhaul: trained 150, now 40");
     CHECK(d[1] == "grid.cell: trained 2, now 4");
+}
+
+TEST_CASE("a model trained on the first-order field matches it, and names what the default adds") {
+    // The fingerprint of the field before issue 10, as its model files recorded it.
+    const std::string before = "a2g.walls=1 a2g.ground=1 a2g.ground_coef=0.5";
+    swarm::RadioEnvironmentParams p;
+    p.a2g.propagation = physics::Propagation::first_order();
+    const std::string old = simulator_fingerprint(p, 2.0);
+    CHECK(old.find(before) != std::string::npos);
+    CHECK(old.find("a2g.depth") == std::string::npos);
+    p.a2g.propagation = physics::Propagation::defaults();
+    const auto d = fingerprint_differences(old, simulator_fingerprint(p, 2.0));
+    const auto has = [&](const std::string& line) {
+        return std::find(d.begin(), d.end(), line) != d.end();
+    };
+    CAPTURE(d.size());
+    CHECK(has("a2g.depth: not in the trained model, now 3"));
+    CHECK(has("a2g.transmission: not in the trained model, now 1"));
+    CHECK(has("a2g.diffraction_edges: not in the trained model, now 3"));
+    CHECK(has("a2g.parity_sides: not in the trained model, now 1"));
 }

@@ -37,9 +37,33 @@ namespace wonder::harness {
     put("a2g.eirp", p.a2g.rs_eirp_dbm);
     put("a2g.noise", p.a2g.thermal_noise_dbm_hz);
     put("a2g.nf", p.a2g.noise_figure_db);
-    put("a2g.walls", p.a2g.wall_reflections ? 1 : 0);
-    put("a2g.ground", p.a2g.ground_reflection ? 1 : 0);
-    put("a2g.ground_coef", p.a2g.ground_reflection_coefficient);
+    // The propagation configuration (physics/propagation.hpp). The three keys of the field
+    // before issue 10 keep their names and values; every later switch is listed only where it
+    // differs from Propagation::first_order(), so a model trained on that field still matches
+    // `--propagation first-order` and differs, by name, from any other configuration.
+    const physics::Propagation& prop = p.a2g.propagation;
+    const physics::Propagation old = physics::Propagation::first_order();
+    put("a2g.walls", prop.wall_reflections ? 1 : 0);
+    put("a2g.ground", prop.ground_reflection ? 1 : 0);
+    put("a2g.ground_coef", physics::reflection_coefficient(physics::Material::ground));
+    const auto put_changed = [&](const char* key, double v, double before) {
+        if (v != before) {
+            put(key, v);
+        }
+    };
+    put_changed("a2g.los", prop.los ? 1 : 0, old.los ? 1 : 0);
+    put_changed("a2g.order", prop.reflection_order, old.reflection_order);
+    put_changed("a2g.depth", prop.max_depth, old.max_depth);
+    put_changed("a2g.transmission", prop.transmission ? 1 : 0, old.transmission ? 1 : 0);
+    put_changed("a2g.interior_db_m", prop.interior_loss_db_per_m, old.interior_loss_db_per_m);
+    put_changed("a2g.diffraction_edges", prop.diffraction ? prop.diffraction_edges : 0,
+                old.diffraction ? old.diffraction_edges : 0);
+    put_changed("a2g.deygout_correction", prop.diffraction && prop.deygout_correction ? 1 : 0,
+                old.diffraction && old.deygout_correction ? 1 : 0);
+    put_changed("a2g.materials", static_cast<double>(static_cast<int>(prop.materials)),
+                static_cast<double>(static_cast<int>(old.materials)));
+    put_changed("a2g.outer_sides", prop.outer_side_only ? 1 : 0, old.outer_side_only ? 1 : 0);
+    put_changed("a2g.parity_sides", prop.parity_sides ? 1 : 0, old.parity_sides ? 1 : 0);
     put("a2a.f", p.a2a.frequency_hz);
     put("a2a.tx", p.a2a.tx_power_dbm);
     put("a2a.gain", p.a2a.antenna_gain_dbi);
