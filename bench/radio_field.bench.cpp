@@ -276,7 +276,10 @@ void mesh_map(benchmark::State& state, const Scene& scene, bool first_order, boo
     if (first_order) {
         p.propagation = Propagation::first_order();
     }
+    // Outer sides by parity on meshes (first_order() alone would let mesh faces reflect on both
+    // sides, as before issue 10; the BothSides rows measure that).
     p.propagation.outer_side_only = outer_only;
+    p.propagation.parity_sides = outer_only;
     const GainMapBuilder b(scene, tracer, cells, m.pool, p);
     const auto centre = scene.grid.centre();
     const Vec3 at{centre[0] + 5.0, centre[1] + 5.0, scene.ground_z + 70.0};
