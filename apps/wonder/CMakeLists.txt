@@ -60,11 +60,16 @@ if(WONDER_BUILD_TESTS)
     # Stage 1 end to end at a tiny size, the recall of what it wrote, then an episode of the
     # learned ablation that needs no election (the model file holds no election yet).
     # All three stages at the smallest sizes: one PPO update of one rollout, one alternation.
+    # A fresh directory each run: wonder train resumes from what it finds, and files of an
+    # older build's configuration are (rightly) refused.
+    add_test(NAME cli/train_tiny_clean COMMAND "${CMAKE_COMMAND}" -E rm -rf train-tiny)
+    set_tests_properties(cli/train_tiny_clean PROPERTIES FIXTURES_SETUP tiny_clean)
     add_test(NAME cli/train_tiny COMMAND wonder_cli train --train-scenes 1 --val-scenes 1
       --uavs 4 --warmup 5 --steps 5 --epochs 3 --latent 8 --hidden 16 --ppo-updates 1
       --ppo-episodes 1 --alternations 1 --fresh-episodes 1 --refine-epochs 1 --jobs 2 -q
       --out train-tiny)
-    set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model TIMEOUT 600
+    set_tests_properties(cli/train_tiny PROPERTIES FIXTURES_SETUP tiny_model
+      FIXTURES_REQUIRED tiny_clean TIMEOUT 600
       PASS_REGULAR_EXPRESSION "wrote train-tiny/wonder.wnn, wonder-stage2.wnn")
     add_test(NAME cli/train_resumes COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
       -DOUT=train-resume -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/train_resume.cmake")

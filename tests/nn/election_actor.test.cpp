@@ -135,6 +135,26 @@ TEST_CASE("GAE: lambda 0 is the TD error, lambda 1 the discounted return minus t
     CHECK(election_reward(0.5, 0.52, 0.9) == doctest::Approx(0.02 - 0.1));
 }
 
+TEST_CASE("election features: score in units of 0.01, round / R, log(1 + context), latent") {
+    std::vector<Proposal<int>> pool(2);
+    pool[0].score = 0.0025F;
+    pool[0].latent = {0.5F, -0.25F, 2.0F};  // longer than latent_dim: cut
+    pool[1].score = -0.001F;
+    pool[1].latent = {1.5F};  // shorter: zero-padded
+    const Eigen::MatrixXd x =
+        election_features(std::span<const Proposal<int>>(pool), 3, ElectionInfo{1, 4, 5}, 2);
+    REQUIRE(x.rows() == 5);
+    REQUIRE(x.cols() == 2);
+    CHECK(x(0, 0) == doctest::Approx(0.25).epsilon(1e-6));
+    CHECK(x(0, 1) == doctest::Approx(-0.1).epsilon(1e-6));
+    CHECK(x(1, 0) == doctest::Approx(0.25));
+    CHECK(x(2, 1) == doctest::Approx(std::log(4.0)));
+    CHECK(x(3, 0) == 0.5);
+    CHECK(x(4, 0) == -0.25);
+    CHECK(x(3, 1) == 1.5);
+    CHECK(x(4, 1) == 0.0);
+}
+
 TEST_CASE("LearnedElection elects the most probable action, or draws it from the round seed") {
     ElectionActor actor(2, 4, 5, derive_seed(59, 4));
     std::vector<Proposal<int>> pool(3);

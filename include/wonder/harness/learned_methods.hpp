@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -51,6 +52,13 @@ struct LearnedBundle {
     return false;
 }
 
+//! The metadata entry that says which election features a bundle's actor was trained on. Files
+//! without it predate nn::election_score_unit (their actor saw raw scores) and are refused:
+//! loaded, they would silently see every score a hundred times larger.
+inline constexpr std::string_view election_features_key = "election features";
+inline constexpr std::string_view election_features_value =
+    "score/0.01, round/R, log1p(context), latent";
+
 //! Reads a bundle; throws wonder::Error naming the file when it is not one.
 [[nodiscard]] inline LearnedBundle load_bundle(const std::filesystem::path& path) {
     nn::ModelFile file = nn::load_model_file(path);
@@ -59,6 +67,14 @@ struct LearnedBundle {
         b.world = std::make_shared<const nn::JepaWorldModel>(
             nn::JepaWorldModel::from_networks(file.networks));
         if (has_election(file.networks)) {
+            const auto it = file.metadata.find(std::string(election_features_key));
+            if (it == file.metadata.end() || it->second != election_features_value) {
+                wonder::detail::fail(
+                    ErrorCode::parse_error, "its election was trained on other features (",
+                    it == file.metadata.end() ? std::string("raw scores, an older build")
+                                              : it->second,
+                    "; this build: ", election_features_value, "); retrain it with wonder train");
+            }
             b.election = std::make_shared<const nn::ElectionActor>(
                 nn::ElectionActor::from_networks(file.networks));
         }
@@ -75,12 +91,14 @@ inline void save_bundle(const std::filesystem::path& path,
                         const nn::ElectionActor* election,
                         const nn::ModelMetadata& metadata) {
     std::vector<nn::NamedMlp> nets = world.named_networks();
+    nn::ModelMetadata meta = metadata;
     if (election != nullptr) {
         for (auto& n : election->named_networks()) {
             nets.push_back(std::move(n));
         }
+        meta[std::string(election_features_key)] = std::string(election_features_value);
     }
-    nn::save_models(path, nets, metadata);
+    nn::save_models(path, nets, meta);
 }
 
 //! A learned WONDER method: the planner over a bundle's world model and an election.

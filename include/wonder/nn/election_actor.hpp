@@ -4,10 +4,10 @@
 //! estimation, and the Policy that elects with the actor.
 //!
 //! Actor: every proposal k of the pool gets a logit phi(x_k) from its features x_k
-//! (election_features: the transmitted score, the round as a fraction of R, log(1 + number of
-//! committed trajectories) and the proposal's latent); End gets psi(mean_k x_k). The policy is
-//! the softmax over the K + 1 logits. Critic: V(s) from a centralised state vector s the trainer
-//! chooses (it sees what no single UAV sees).
+//! (election_features: the transmitted score in units of 0.01, the round as a fraction of R, log(1
+//! + number of committed trajectories) and the proposal's latent); End gets psi(mean_k x_k). The
+//! policy is the softmax over the K + 1 logits. Critic: V(s) from a centralised state vector s the
+//! trainer chooses (it sees what no single UAV sees).
 //!
 //! PPO (clip epsilon 0.2, value coefficient 0.5, entropy coefficient 0.01, SPEC §3), over a
 //! batch of decisions d with action a_d, old log-probability, advantage A_d and return R_d:
@@ -38,8 +38,15 @@
 
 namespace wonder::nn {
 
-//! Features per proposal: score, round / R, log(1 + |context|), then the latent.
+//! Features per proposal: score / election_score_unit, round / R, log(1 + |context|), then the
+//! latent.
 inline constexpr std::size_t election_base_features = 3;
+
+//! The unit the actor sees a transmitted score in. Scores are predicted changes of J, typically
+//! 1e-3 to 1e-2 (onboard::delta_unit is the same 0.01): in raw units the score feature is a
+//! hundred times smaller than the others and the actor's first layer, initialised for inputs of
+//! order 1, cannot tell proposals apart by it.
+inline constexpr double election_score_unit = 0.01;
 
 //! The actor's input for a pool (features x K): one column per proposal. Latents shorter than
 //! latent_dim are zero-padded, longer ones cut.
@@ -55,7 +62,7 @@ template <class Trajectory>
     const double context = std::log1p(static_cast<double>(context_size));
     for (std::size_t k = 0; k < pool.size(); ++k) {
         const auto c = static_cast<Eigen::Index>(k);
-        x(0, c) = pool[k].score;
+        x(0, c) = pool[k].score / election_score_unit;
         x(1, c) = round;
         x(2, c) = context;
         const std::size_t n = std::min(latent_dim, pool[k].latent.size());

@@ -20,9 +20,10 @@
 //!
 //! Critic (centralised, `app:election_loss`): V(s_r) of s_r = [the seven normalised metrics of
 //! the state, J(plan^r) - J(state), r / R, committed UAVs / N, the best, mean and count of the
-//! round's proposal scores over all views]. Advantages by GAE(lambda) per negotiation,
-//! normalised per update batch; PPO constants of `tab:training_params` (clip 0.2, value 0.5,
-//! entropy 0.01), Adam, several epochs of mini-batches per batch of rollouts.
+//! round's proposal scores over all views], changes of J in units of onboard::delta_unit.
+//! Advantages by GAE(lambda) per negotiation, normalised per update batch; PPO constants of
+//! `tab:training_params` (clip 0.2, value 0.5, entropy 0.01), Adam, several epochs of mini-batches
+//! per batch of rollouts.
 #ifndef WONDER_TRAINING_ELECTION_TRAINING_HPP
 #define WONDER_TRAINING_ELECTION_TRAINING_HPP
 
@@ -178,8 +179,9 @@ private:
             step.state(at) = (before.score - base.score) / onboard::delta_unit;
             step.state(at + 1) = static_cast<double>(round.round) / static_cast<double>(rounds);
             step.state(at + 2) = static_cast<double>(so_far.size()) / static_cast<double>(n);
-            step.state(at + 3) = count == 0 ? 0.0 : best;
-            step.state(at + 4) = count == 0 ? 0.0 : sum / static_cast<double>(count);
+            step.state(at + 3) = count == 0 ? 0.0 : best / onboard::delta_unit;
+            step.state(at + 4) =
+                count == 0 ? 0.0 : sum / static_cast<double>(count) / onboard::delta_unit;
             step.state(at + 5) = static_cast<double>(count) / static_cast<double>(3 * n);
             for (const auto& c : round.commits) {
                 partial.assign(c.agent, c.candidate);
