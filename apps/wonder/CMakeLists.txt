@@ -28,6 +28,18 @@ if(WONDER_BUILD_TESTS)
     "bad_up_axis|scene --up-axis x|--up-axis: x not in"
     "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method .wonder.*need their model files in --models DIR")
   if(TARGET wonder::training)
+    # The shipped weights of models/ load in this build and were trained under its default
+    # simulator configuration (else they warn): retrain them (scripts/train-models.sh) after
+    # changing either.
+    add_test(NAME cli/shipped_models_match COMMAND wonder_cli run --list-methods)
+    set_tests_properties(cli/shipped_models_match PROPERTIES
+      PASS_REGULAR_EXPRESSION "wonder-no-alternating" FAIL_REGULAR_EXPRESSION "warning|error")
+    # A file of the models folder that does not load warns and leaves the other methods usable.
+    file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/stale-models/wonder.wnn" "not a model\n")
+    add_test(NAME cli/stale_model_in_folder COMMAND wonder_cli run --list-methods
+      --models "${CMAKE_CURRENT_BINARY_DIR}/stale-models")
+    set_tests_properties(cli/stale_model_in_folder PROPERTIES PASS_REGULAR_EXPRESSION
+      "warning: .*stale-models/wonder.wnn: byte 0: not a wonder model file.*unavailable.*flocking")
     list(APPEND wonder_cli_bad_input
       "missing_model|run --model /nonexistent/model.wnn --no-png -q|cannot open model file /nonexistent/model.wnn"
       "train_zero_epochs|train --epochs 0 -q|--epochs must be between 1 and 100000 \\(got 0\\)"

@@ -334,20 +334,31 @@ struct EpisodeOptions {
 };
 
 #ifdef WONDER_HAVE_LEARNED
-//! A bundle from an explicit file (which must exist) or the models folder's default file (which
-//! may be missing); warns on stderr when it was trained under another configuration.
+//! A bundle from an explicit file (which must exist and load) or the models folder's default
+//! file (which may be missing, and which only warns when it does not load: a stale file in the
+//! folder must not stop the methods that do not need it); warns on stderr when it was trained
+//! under another configuration.
 inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::string& explicit_file,
                                                                   const std::string& folder,
                                                                   const char* default_name,
                                                                   const std::string& fingerprint) {
     std::filesystem::path path = explicit_file;
+    wonder::harness::LearnedBundle b;
     if (path.empty()) {
         path = std::filesystem::path(folder) / default_name;
         if (!std::filesystem::exists(path)) {
             return std::nullopt;
         }
+        try {
+            b = wonder::harness::load_bundle(path);
+        } catch (const wonder::Error& e) {
+            std::cerr << "wonder: warning: " << e.what()
+                      << "\n  the methods that need it are unavailable\n";
+            return std::nullopt;
+        }
+    } else {
+        b = wonder::harness::load_bundle(path);
     }
-    wonder::harness::LearnedBundle b = wonder::harness::load_bundle(path);
     const auto it = b.metadata.find("fingerprint");
     if (it == b.metadata.end()) {
         std::cerr << "wonder: warning: " << path.string()
