@@ -15,11 +15,19 @@ def load(paths):
             out[(e["method"], e["scene"], str(e["seed"]))] = float(e["Balanced Score"])
     return out
 
+# Student t critical values (two-sided 95 %) for 1..28 degrees of freedom, as merge_eval.py
+# and diagnostics::critical_value_95; the normal quantile from 30 episodes on.
+T = [12.706205, 4.302653, 3.182446, 2.776445, 2.570582, 2.446912, 2.364624, 2.306004, 2.262157,
+     2.228139, 2.200985, 2.178813, 2.160369, 2.144787, 2.131450, 2.119905, 2.109816, 2.100922,
+     2.093024, 2.085963, 2.079614, 2.073873, 2.068658, 2.063899, 2.059539, 2.055529, 2.051831,
+     2.048407]
+
 def ci(v):
     n = len(v)
     m = sum(v) / n
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1)) if n > 1 else float("nan")
-    return m, 1.959964 * sd / math.sqrt(n) if n >= 30 else 2.05 * sd / math.sqrt(n)
+    t = 1.959964 if n >= 30 else T[n - 2]
+    return m, t * sd / math.sqrt(n)
 
 args = sys.argv[1:]
 ref = args.pop(0)
