@@ -349,20 +349,7 @@ public:
         for (std::size_t k = 0; k < 16; ++k) {
             const bool on = k < segments.size() && active[k] != 0;
             valid[k] = on ? -1 : 0;
-            const Segment s = on ? segments[k] : Segment{};
-            const Vec3 d = s.to - s.from;
-            rays.org_x[k] = static_cast<float>(s.from.x);
-            rays.org_y[k] = static_cast<float>(s.from.y);
-            rays.org_z[k] = static_cast<float>(s.from.z);
-            rays.dir_x[k] = static_cast<float>(d.x);
-            rays.dir_y[k] = static_cast<float>(d.y);
-            rays.dir_z[k] = static_cast<float>(d.z);
-            rays.tnear[k] = static_cast<float>(segment_margin);
-            rays.tfar[k] = static_cast<float>(1.0 - segment_margin);
-            rays.time[k] = 0.0F;
-            rays.mask[k] = 0xFFFFFFFFU;
-            rays.id[k] = static_cast<unsigned>(k);
-            rays.flags[k] = 0;
+            set_lane(rays, k, on ? segments[k] : Segment{});
         }
         RTCIntersectContext context;
         rtcInitIntersectContext(&context);
@@ -399,20 +386,8 @@ public:
             const bool on = k < segments.size() && active[k] != 0;
             valid[k] = on ? -1 : 0;
             const Segment s = on ? segments[k] : Segment{};
-            const Vec3 d = s.to - s.from;
-            const double length = norm(d);
-            rays.org_x[k] = static_cast<float>(s.from.x);
-            rays.org_y[k] = static_cast<float>(s.from.y);
-            rays.org_z[k] = static_cast<float>(s.from.z);
-            rays.dir_x[k] = static_cast<float>(d.x);
-            rays.dir_y[k] = static_cast<float>(d.y);
-            rays.dir_z[k] = static_cast<float>(d.z);
-            rays.tnear[k] = static_cast<float>(segment_margin);
-            rays.tfar[k] = static_cast<float>(1.0 - segment_margin);
-            rays.time[k] = 0.0F;
-            rays.mask[k] = 0xFFFFFFFFU;
-            rays.id[k] = static_cast<unsigned>(k);
-            rays.flags[k] = 0;
+            const double length = norm(s.to - s.from);
+            set_lane(rays, k, s);
             context.limit[k] = on ? limit[k] : 0;
             context.merge[k] = length > 0.0 ? static_cast<float>(1e-3 / length) : 0.0F;
             if (k < out.size()) {
@@ -624,6 +599,24 @@ private:
                 args->valid[i] = 0;  // reject: keep looking for the next surface
             }
         }
+    }
+
+    //! Lane k of a packet as segment s: origin s.from, direction s.to - s.from, the segment's
+    //! interior (segment_margin from each end), every mask bit.
+    static void set_lane(RTCRay16& rays, std::size_t k, const Segment& s) noexcept {
+        const Vec3 d = s.to - s.from;
+        rays.org_x[k] = static_cast<float>(s.from.x);
+        rays.org_y[k] = static_cast<float>(s.from.y);
+        rays.org_z[k] = static_cast<float>(s.from.z);
+        rays.dir_x[k] = static_cast<float>(d.x);
+        rays.dir_y[k] = static_cast<float>(d.y);
+        rays.dir_z[k] = static_cast<float>(d.z);
+        rays.tnear[k] = static_cast<float>(segment_margin);
+        rays.tfar[k] = static_cast<float>(1.0 - segment_margin);
+        rays.time[k] = 0.0F;
+        rays.mask[k] = 0xFFFFFFFFU;
+        rays.id[k] = static_cast<unsigned>(k);
+        rays.flags[k] = 0;
     }
 
     static RTCRay make_ray(const Segment& s) noexcept {
