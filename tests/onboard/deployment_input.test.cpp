@@ -53,10 +53,28 @@ TEST_CASE("visibility entries equal brute-force line of sight, ring by ring") {
             visible += clear ? 1 : 0;
             seen[r] += clear ? 1 : 0;
         }
+        // The derived counts and word ranges: every word outside a range is 0, its end words
+        // are not.
+        const auto check_range = [](const SampleBits& bits, WordRange range) {
+            REQUIRE(range.begin <= range.end);
+            REQUIRE(range.end <= bits.size());
+            for (std::size_t w = 0; w < bits.size(); ++w) {
+                if (w < range.begin || w >= range.end) {
+                    CHECK(bits[w] == 0);
+                }
+            }
+            if (range.end > range.begin) {
+                CHECK(bits[range.begin] != 0);
+                CHECK(bits[range.end - 1] != 0);
+            }
+        };
         for (std::size_t r = 0; r < visibility_rings; ++r) {
             CHECK(e.in_ring[r] == in_ring[r]);
             CHECK(count_bits(e.visible[r]) == seen[r]);
+            CHECK(e.visible_count[r] == seen[r]);
+            check_range(e.visible[r], e.ring_words[r]);
         }
+        check_range(e.all, e.all_words);
         CHECK(count_bits(e.all) == visible);
         CHECK(visible > 0);
         CHECK(visible < vis.samples().size());  // a city hides something

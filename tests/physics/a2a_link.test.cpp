@@ -49,6 +49,28 @@ TEST_CASE("LoS and NLoS path loss equal the formulas at several distances") {
     CHECK(penetration_loss_db(Material::wood, 3.5e9) == doctest::Approx(5.27));
 }
 
+TEST_CASE("a2a_max_range is where the LoS budget closes: up just inside, down just outside") {
+    // Defaults: budget 23 + 0 - 20 (margin) + 90 = 93 dB = 28 + 22 lg d + 20 lg 3.5
+    // -> lg d = (93 - 28 - 10.8814) / 22 = 2.45994, d = 288.4 m.
+    const A2aParams p;
+    const double range = a2a_max_range(p);
+    CHECK(range == doctest::Approx(288.4).epsilon(1e-3));
+    CHECK(a2a_los_path_loss_db(range, p.frequency_hz) == doctest::Approx(93.0).epsilon(1e-12));
+    const Scene open_scene = square_scene({});
+    const EmbreeScene open(open_scene.mesh);
+    const Vec3 a{0, 50, 70};
+    CHECK(a2a_link_budget(open, a, {range * (1.0 - 1e-6), 50, 70}, p).up);
+    CHECK_FALSE(a2a_link_budget(open, a, {range * (1.0 + 1e-6), 50, 70}, p).up);
+    // Without the margin: lg d = (113 - 38.8814) / 22, d = 2339 m (the margin comment's 2.3 km).
+    A2aParams bare = p;
+    bare.margin_db = 0.0;
+    CHECK(a2a_max_range(bare) == doctest::Approx(2339.0).epsilon(1e-3));
+    // A budget below the 1 m loss reaches nothing.
+    A2aParams deaf = p;
+    deaf.margin_db = 80.0;
+    CHECK(a2a_max_range(deaf) == 0.0);
+}
+
 TEST_CASE("a tower between two UAVs cuts the link, and without it the link is up") {
     // Tower x in [45, 55], 120 m tall; UAVs at 70 m, 80 m apart across it.
     const Scene blocked_scene = square_scene({box(45, 30, 55, 70, 120, Material::concrete)});

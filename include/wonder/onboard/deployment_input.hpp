@@ -107,6 +107,7 @@ public:
             }
         }
         own_ = &vis.at(view.point).all;
+        own_words_ = vis.at(view.point).all_words;
         samples_ = std::max<std::size_t>(1, vis.samples().size());
     }
 
@@ -174,25 +175,16 @@ public:
         const VisibilityLayer& vis = map.visibility();
         const VisibilityLayer::Entry& v = vis.at(endpoint);
         for (std::size_t r = 0; r < visibility_rings; ++r) {
-            const auto& ring = v.visible[r];
-            std::size_t seen = 0;
-            std::size_t fresh = 0;
-            for (std::size_t w = 0; w < ring.size(); ++w) {
-                seen += bit_count(ring[w]);
-                fresh += bit_count(ring[w] & ~known_[w]);
-            }
+            const std::size_t seen = v.visible_count[r];
+            const std::size_t fresh = count_and_not(v.visible[r], known_, v.ring_words[r]);
             const double n = std::max<double>(1.0, v.in_ring[r]);
             out[at + r] = static_cast<float>(static_cast<double>(seen) / n);
             out[at + visibility_rings + r] = static_cast<float>(static_cast<double>(fresh) / n);
             out[at + 2 * visibility_rings + r] =
                 static_cast<float>(static_cast<double>(seen - fresh) / n);
         }
-        std::size_t gained = 0;
-        std::size_t lost = 0;
-        for (std::size_t w = 0; w < known_.size(); ++w) {
-            gained += bit_count(v.all[w] & ~(known_[w] | (*own_)[w]));
-            lost += bit_count((*own_)[w] & ~(known_[w] | v.all[w]));
-        }
+        const std::size_t gained = count_and_not_either(v.all, known_, *own_, v.all_words);
+        const std::size_t lost = count_and_not_either(*own_, known_, v.all, own_words_);
         out[at + 3 * visibility_rings] =
             static_cast<float>(static_cast<double>(gained) / static_cast<double>(samples_));
         out[at + 3 * visibility_rings + 1] =
@@ -226,6 +218,7 @@ private:
     physics::Vec3 me_{};
     SampleBits known_;
     const SampleBits* own_ = nullptr;
+    WordRange own_words_;
     std::size_t samples_ = 1;
     std::vector<swarm::LatticePoint> neighbours_;  // parallel to view.neighbours
     std::vector<std::array<double, 2>> committed_;

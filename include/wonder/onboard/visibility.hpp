@@ -90,6 +90,102 @@ using SampleBits = std::vector<std::uint64_t>;
     return n;
 }
 
+//! The words [begin, end) of a bitset outside of which every word is 0.
+struct WordRange {
+    std::uint32_t begin = 0;
+    std::uint32_t end = 0;
+};
+
+//! The smallest WordRange holding every nonzero word of bits.
+[[nodiscard]] inline WordRange nonzero_words(std::span<const std::uint64_t> bits) noexcept {
+    std::size_t begin = 0;
+    while (begin < bits.size() && bits[begin] == 0) {
+        ++begin;
+    }
+    std::size_t end = bits.size();
+    while (end > begin && bits[end - 1] == 0) {
+        --end;
+    }
+    return {static_cast<std::uint32_t>(begin), static_cast<std::uint32_t>(end)};
+}
+
+namespace detail {
+
+// The two counting loops of the deployment input, once portable (bit_count) and once for CPUs
+// with a popcount instruction, chosen at run time: the exported targets assume no instruction
+// set beyond x86-64's baseline, and these loops are most of what a candidate's input costs.
+// Both return the same integer.
+[[nodiscard]] inline std::size_t and_not_bits_portable(const std::uint64_t* a,
+                                                       const std::uint64_t* b,
+                                                       const std::uint64_t* c,
+                                                       std::size_t begin,
+                                                       std::size_t end) noexcept {
+    std::size_t n = 0;
+    for (std::size_t w = begin; w < end; ++w) {
+        n += bit_count(a[w] & ~(b[w] | (c != nullptr ? c[w] : 0U)));
+    }
+    return n;
+}
+
+#if defined(__x86_64__) && !defined(__POPCNT__)
+[[gnu::target("popcnt")]] [[nodiscard]] inline std::size_t and_not_bits_popcnt(
+    const std::uint64_t* a,
+    const std::uint64_t* b,
+    const std::uint64_t* c,
+    std::size_t begin,
+    std::size_t end) noexcept {
+    std::size_t n = 0;
+    if (c == nullptr) {
+        for (std::size_t w = begin; w < end; ++w) {
+            n += static_cast<std::size_t>(__builtin_popcountll(a[w] & ~b[w]));
+        }
+    } else {
+        for (std::size_t w = begin; w < end; ++w) {
+            n += static_cast<std::size_t>(__builtin_popcountll(a[w] & ~(b[w] | c[w])));
+        }
+    }
+    return n;
+}
+
+[[nodiscard]] inline bool cpu_has_popcnt() noexcept {
+    static const bool has = __builtin_cpu_supports("popcnt") != 0;
+    return has;
+}
+#endif
+
+[[nodiscard]] inline std::size_t and_not_bits(const std::uint64_t* a,
+                                              const std::uint64_t* b,
+                                              const std::uint64_t* c,
+                                              std::size_t begin,
+                                              std::size_t end) noexcept {
+#if defined(__x86_64__) && !defined(__POPCNT__)
+    if (cpu_has_popcnt()) {
+        return and_not_bits_popcnt(a, b, c, begin, end);
+    }
+#endif
+    return and_not_bits_portable(a, b, c, begin, end);
+}
+
+}  // namespace detail
+
+//! |a \ b| over the words of `range` (a is 0 outside them); a and b have the same length.
+[[nodiscard]] inline std::size_t count_and_not(std::span<const std::uint64_t> a,
+                                               std::span<const std::uint64_t> b,
+                                               WordRange range) noexcept {
+    return detail::and_not_bits(a.data(), b.data(), nullptr, range.begin,
+                                std::min<std::size_t>(range.end, std::min(a.size(), b.size())));
+}
+
+//! |a \ (b ∪ c)| over the words of `range` (a is 0 outside them); a, b, c have the same length.
+[[nodiscard]] inline std::size_t count_and_not_either(std::span<const std::uint64_t> a,
+                                                      std::span<const std::uint64_t> b,
+                                                      std::span<const std::uint64_t> c,
+                                                      WordRange range) noexcept {
+    const std::size_t end =
+        std::min<std::size_t>(range.end, std::min({a.size(), b.size(), c.size()}));
+    return detail::and_not_bits(a.data(), b.data(), c.data(), range.begin, end);
+}
+
 //! The layer over one scene and flight lattice (file comment).
 class VisibilityLayer {
 public:
@@ -98,6 +194,11 @@ public:
         std::array<SampleBits, visibility_rings> visible;     //!< per ring: visible samples
         std::array<std::uint32_t, visibility_rings> in_ring;  //!< per ring: all samples
         SampleBits all;                                       //!< union of the rings
+        // Derived from the bitsets, for the deployment input's counts: a ring covers a band of
+        // the sample grid, so most of its words are 0 and need not be read.
+        std::array<std::uint32_t, visibility_rings> visible_count;  //!< |visible[r]|
+        std::array<WordRange, visibility_rings> ring_words;         //!< nonzero words of visible[r]
+        WordRange all_words;                                        //!< nonzero words of all
     };
 
     VisibilityLayer(const physics::Scene& scene,
@@ -225,6 +326,11 @@ private:
         if (lanes > 0) {
             flush();
         }
+        for (std::size_t r = 0; r < visibility_rings; ++r) {
+            e.visible_count[r] = static_cast<std::uint32_t>(count_bits(e.visible[r]));
+            e.ring_words[r] = nonzero_words(e.visible[r]);
+        }
+        e.all_words = nonzero_words(e.all);
         return e;
     }
 

@@ -123,6 +123,20 @@ inline constexpr double a2a_min_distance = 1.0;
 }
 
 //! The link budget of one UAV pair (`eq:a2a_geometry_pathloss` and the received power below it).
+//! A distance beyond which no A2A link of these parameters can be up: the LoS path loss, the
+//! smallest PL the model gives at a distance (PL^N >= PL^L, penetration >= 0), already exceeds
+//! the budget there. 0 when even 1 m is too far.
+[[nodiscard]] inline double a2a_max_range(const A2aParams& params) noexcept {
+    const double budget = params.tx_power_dbm + 2.0 * params.antenna_gain_dbi - params.margin_db -
+                          params.threshold_dbm;
+    const double at_1m = a2a_los_path_loss_db(a2a_min_distance, params.frequency_hz);
+    if (!(budget >= at_1m)) {
+        return 0.0;
+    }
+    // 28 + 22 log10 d + 20 log10 f_GHz = budget.
+    return std::pow(10.0, (budget - at_1m) / 22.0);
+}
+
 struct LinkBudget {
     bool los = true;              //!< l_ij: the segment meets no surface
     std::size_t crossings = 0;    //!< building surfaces crossed
