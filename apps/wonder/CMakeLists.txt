@@ -1,6 +1,6 @@
-# The wonder command-line program: run, eval, gap, payload, scene, train.
+# The wonder command-line program: run, eval, merge, gap, payload, scene, train, recall.
 # One file per subcommand (commands.hpp); train.cpp only with the learned components.
-add_executable(wonder_cli main.cpp run.cpp eval.cpp gap.cpp payload.cpp scene.cpp)
+add_executable(wonder_cli main.cpp run.cpp eval.cpp merge.cpp gap.cpp payload.cpp scene.cpp)
 set_target_properties(wonder_cli PROPERTIES OUTPUT_NAME wonder)
 add_executable(wonder::cli ALIAS wonder_cli)
 target_link_libraries(wonder_cli PRIVATE CLI11::CLI11 wonder::swarm wonder::draw
@@ -25,6 +25,8 @@ if(WONDER_BUILD_TESTS)
     "unknown_flag|run --no-such-flag|The following argument was not expected: --no-such-flag"
     "eval_unknown_method|eval --methods flocking,bogus -q|unknown method 'bogus'"
     "bad_seeds|eval --seeds 3-1 -q|--seeds: range '3-1' is empty"
+    "bad_shard|eval --shard 2/2 -q|--shard: expected i/N with 0 <= i < N \\(got '2/2'\\)"
+    "merge_not_a_sweep|merge /nonexistent/shard|/nonexistent/shard holds no sweep.json"
     "bad_up_axis|scene --up-axis x|--up-axis: x not in"
     "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method .wonder.*need their model files in --models DIR")
   if(TARGET wonder::training)
@@ -66,6 +68,9 @@ if(WONDER_BUILD_TESTS)
     --scene "${PROJECT_SOURCE_DIR}/data/osm-brussels-place-saint-jean.geojson")
   set_tests_properties(cli/scene_report PROPERTIES TIMEOUT 60
     PASS_REGULAR_EXPRESSION "heights: 58 from `height`.*85.8 % of the 700 m x 700 m window lies outside")
+  add_test(NAME cli/eval_shards COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
+    -DOUT=eval-shards -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/eval_shards.cmake")
+  set_tests_properties(cli/eval_shards PROPERTIES TIMEOUT 600)
   add_test(NAME cli/payload COMMAND wonder_cli payload)
   set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
   if(TARGET wonder::training)

@@ -18,6 +18,7 @@ struct Command {
 
 Command add_run_command(CLI::App& app);      // run.cpp
 Command add_eval_command(CLI::App& app);     // eval.cpp
+Command add_merge_command(CLI::App& app);    // merge.cpp
 Command add_gap_command(CLI::App& app);      // gap.cpp
 Command add_payload_command(CLI::App& app);  // payload.cpp
 Command add_scene_command(CLI::App& app);    // scene.cpp

@@ -2,8 +2,11 @@
 // (Markdown, CSV, JSON) with 95 % intervals.
 #include <algorithm>
 #include <cmath>
+#include <compare>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -20,7 +23,9 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "eval_tables.hpp"
 #include "render.hpp"
+#include "sweep.hpp"
 
 // Pixel and table arithmetic mixes counts and coordinates throughout; explicit casts on every
 // line would bury it, and no value here comes near 2^53.
@@ -40,65 +45,60 @@ struct EvalOptions {
     long long scenes = 0;
     std::string seeds = "0-5";
     std::string out = "wonder-eval";
+    std::string shard = "0/1";
+    bool resume = false;
     bool json = false;
     bool quiet = false;
 };
 
-//! The columns of tab:ablation_results, from a final state.
-struct Column {
-    const char* name;
-    const char* format;
-    double (*value)(const EpisodeResult&);
-};
-
-const std::vector<Column>& columns() {
-    static const std::vector<Column> c = {
-        {"Coverage Area (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 100 * e.final_state().metrics.raw[0];
-         }},
-        {"Mean Rate (Mbps)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 1e-6 * e.final_state().metrics.raw[3];
-         }},
-        {"5% Edge Rate (Mbps)", "%.4f",
-         [](const EpisodeResult& e) {
-             return 1e-6 * e.final_state().metrics.rate_p5;
-         }},
-        {"SINR Coverage (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 100 * e.final_state().metrics.raw[2];
-         }},
-        {"Mean SINR (dB)", "%.2f",
-         [](const EpisodeResult& e) {
-             return e.final_state().metrics.mean_sinr_db;
-         }},
-        {"Mean Interference (dBm)", "%.2f",
-         [](const EpisodeResult& e) {
-             return mw_to_dbm(e.final_state().metrics.raw[6]);
-         }},
-        {"Norm. Interference (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 100 * e.final_state().metrics.normalised[6];
-         }},
-        {"Jain Fairness (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 100 * e.final_state().metrics.raw[4];
-         }},
-        {"Connectivity (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return 100 * e.final_state().connectivity;
-         }},
-        {"C=1 at every sync (%)", "%.1f",
-         [](const EpisodeResult& e) {
-             return e.connected_at_every_sync() ? 100.0 : 0.0;
-         }},
-        {"Balanced Score", "%.4f",
-         [](const EpisodeResult& e) {
-             return e.final_state().metrics.score;
-         }},
-    };
-    return c;
+//! What the episodes of an eval sweep depend on: the split, the work items, the episode and
+//! scene options, the model files of the learned methods among them. Shards of one sweep, and
+//! a run resumed in its folder, must agree on all of it.
+Json eval_identity(const EvalOptions& o,
+                   const std::vector<std::uint64_t>& scene_seeds,
+                   const std::vector<std::uint64_t>& seeds,
+                   const std::vector<std::string>& methods) {
+    const EpisodeOptions& e = o.episode;
+    Json id{{"version", WONDER_VERSION},
+            {"split", o.scene.file.empty() ? o.split : o.scene.file},
+            {"scene_seeds", scene_seeds},
+            {"seeds", seeds},
+            {"methods", methods},
+            {"episode",
+             {{"uavs", e.uavs},
+              {"warmup", e.warmup},
+              {"steps", e.steps},
+              {"horizon", e.horizon},
+              {"k_c", e.k_c},
+              {"k_dep", e.k_dep},
+              {"rounds", e.rounds},
+              {"propagation", e.propagation},
+              {"materials", e.materials},
+              {"reflection_order", e.reflection_order}}},
+            {"scene",
+             {{"cell", o.scene.cell},
+              {"size", o.scene.size},
+              {"window", o.scene.window},
+              {"up_axis", o.scene.up_axis}}}};
+    const MethodRegistry builtin = builtin_methods();
+    bool learned = false;
+    for (const auto& m : methods) {
+        learned = learned || !builtin.contains(m);
+    }
+    if (learned) {
+        Json models = Json::object();
+        const auto add = [&](const char* name, const std::string& file, const char* def) {
+            const fs::path path = file.empty() ? fs::path(e.models) / def : fs::path(file);
+            if (fs::exists(path)) {
+                models[name] = file_digest(path);
+            }
+        };
+        add("wonder", e.model, "wonder.wnn");
+        add("stage2", e.stage2_model, "wonder-stage2.wnn");
+        add("dr", e.dr_model, "wonder-dr.wnn");
+        id["models"] = models;
+    }
+    return id;
 }
 
 int cmd_eval(const EvalOptions& o) {
@@ -116,6 +116,7 @@ int cmd_eval(const EvalOptions& o) {
     if (!o.scene.file.empty()) {
         o.scene.validate();
     }
+    const Shard shard = parse_shard(o.shard);
     const auto scene_count = EpisodeOptions::count(o.scenes, "--scenes", 0, 1000);
     std::vector<std::uint64_t> scene_seeds;
     if (o.scene.file.empty()) {
@@ -124,28 +125,69 @@ int cmd_eval(const EvalOptions& o) {
         scene_seeds = {0};
     }
     const auto seeds = parse_seed_list(o.seeds);
-    make_dir(o.out);
-    const std::size_t total = scene_seeds.size() * seeds.size() * methods.size();
+    const fs::path out = o.out;
+    const Json id = eval_identity(o, scene_seeds, seeds, methods);
+    const Json manifest{{"command", "eval"},
+                        {"sweep", id},
+                        {"shard", {{"index", shard.index}, {"count", shard.count}}}};
+    const fs::path rows_file = out / "episodes.jsonl";
+    const fs::path timings_file = out / "timings.csv";
+    // The episodes this folder already holds, when resuming the same sweep and shard.
+    std::map<EpisodeKey, Json> finished;
+    if (o.resume && fs::exists(out / "sweep.json")) {
+        const Json old = read_manifest(out);
+        const std::string diff = first_difference(old.at("sweep"), id);
+        if (old.at("command") != "eval" || !diff.empty() || old.at("shard") != manifest["shard"]) {
+            fail(ErrorCode::invalid_argument, "--resume: ", out.string(), " holds another sweep (",
+                 diff.empty() ? "shard" : diff,
+                 " differs); use another --out, or drop --resume to start it again");
+        }
+        for (Json& row : read_json_lines(rows_file)) {
+            const EpisodeKey key = key_of(row, id, rows_file.string());
+            finished.emplace(key, std::move(row));
+        }
+    }
+    make_dir(out);
+    write_text(out / "sweep.json", manifest.dump(1) + "\n");
+    // Rewritten from what is kept: drops a last line cut short by an interruption.
+    std::string kept;
+    for (const auto& [key, row] : finished) {
+        kept += row.dump() + "\n";
+    }
+    write_text(rows_file, kept);
+    if (finished.empty() || !fs::exists(timings_file)) {
+        write_text(timings_file, "scene,seed,method,seconds\n");
+    }
+    // Work items: (scene, seed) in scene-major order; this shard's block of them.
+    const std::size_t items = scene_seeds.size() * seeds.size();
+    const auto owned = [&](std::size_t si, std::size_t k) {
+        return shard.owns(si * seeds.size() + k, items);
+    };
+    const std::size_t total = (shard.end(items) - shard.begin(items)) * methods.size();
     Progress progress(!o.quiet);
-    std::map<std::string, std::vector<std::vector<double>>> values;  // method -> column -> values
-    for (const auto& m : methods) {
-        values[m].assign(columns().size(), {});
-    }
-    std::string episodes_csv = "scene,seed,method";
-    for (const auto& c : columns()) {
-        episodes_csv += std::string(",\"") + c.name + "\"";
-    }
-    episodes_csv += ",seconds\n";
-    Json episodes = Json::array();
-    std::size_t done = 0;
-    for (const auto scene_seed : scene_seeds) {
+    std::size_t done = finished.size();
+    for (std::size_t si = 0; si < scene_seeds.size(); ++si) {
+        bool missing = false;
+        for (std::size_t k = 0; k < seeds.size(); ++k) {
+            for (std::size_t m = 0; m < methods.size(); ++m) {
+                missing = missing || (owned(si, k) && !finished.contains({si, k, m}));
+            }
+        }
+        if (!missing) {
+            continue;  // another shard's scene, or resumed with every episode done
+        }
         SceneOptions so = o.scene;
-        so.city_seed = scene_seed;
-        progress.show(done, total, "scene " + std::to_string(scene_seed));
+        so.city_seed = scene_seeds[si];
+        progress.show(done, total, "scene " + std::to_string(scene_seeds[si]));
         // One environment per scene: every method and seed shares its gain-map cache.
         RadioEnvironment env(make_scene(so), o.episode.env_params());
-        for (const auto seed : seeds) {
-            for (const auto& m : methods) {
+        for (std::size_t k = 0; k < seeds.size(); ++k) {
+            const auto seed = seeds[k];
+            for (std::size_t mi = 0; mi < methods.size(); ++mi) {
+                if (!owned(si, k) || finished.contains({si, k, mi})) {
+                    continue;
+                }
+                const std::string& m = methods[mi];
                 const double t0 = progress.seconds();
                 const auto r = run_episode(
                     env, registry, m, o.episode.config(seed), o.episode.method_options(),
@@ -156,72 +198,39 @@ int cmd_eval(const EvalOptions& o) {
                     });
                 ++done;
                 Json row{{"scene", r.scene},
+                         {"scene_seed", scene_seeds[si]},
                          {"seed", seed},
-                         {"method", m},
-                         {"seconds", progress.seconds() - t0}};
-                episodes_csv += r.scene + "," + std::to_string(seed) + "," + m;
-                for (std::size_t c = 0; c < columns().size(); ++c) {
-                    const double v = columns()[c].value(r);
-                    values[m][c].push_back(v);
-                    row[columns()[c].name] = v;
-                    episodes_csv += ',';
-                    episodes_csv += fmt("%.6g", v);
+                         {"method", m}};
+                for (const auto& c : columns()) {
+                    row[c.name] = number_json(c.value(r));
                 }
-                episodes_csv += "," + fmt("%.2f", progress.seconds() - t0) + "\n";
-                episodes.push_back(row);
-                // Keep partial results on disk so a long run can be read while it goes on.
-                write_text(fs::path(o.out) / "episodes.csv", episodes_csv);
+                // On disk at once, so an interrupted sweep resumes after its last episode.
+                append_json_line(rows_file, row);
+                std::ofstream(timings_file, std::ios::app)
+                    << r.scene << "," << seed << "," << m << ","
+                    << fmt("%.2f", progress.seconds() - t0) << "\n";
+                finished.emplace(EpisodeKey{si, k, mi}, std::move(row));
             }
         }
     }
     progress.finish();
-    std::string md = "| Method |";
-    std::string sep = "|---|";
-    std::string csv = "method";
-    for (const auto& c : columns()) {
-        md += std::string(" ") + c.name + " |";
-        sep += "---|";
-        csv += std::string(",\"") + c.name + " mean\",\"" + c.name + " ci95\"";
+    std::vector<EpisodeRow> rows;
+    for (const auto& [key, row] : finished) {
+        rows.push_back({key, row});
     }
-    md += "\n" + sep + "\n";
-    csv += ",episodes\n";
-    Json table = Json::array();
-    for (const auto& m : methods) {
-        md += "| " + m + " |";
-        csv += m;
-        Json row{{"method", m}};
-        std::size_t n = 0;
-        for (std::size_t c = 0; c < columns().size(); ++c) {
-            const Stat s = stat_of(values[m][c]);
-            n = s.n;
-            md += " " + fmt_stat(s, columns()[c].format) + " |";
-            csv += "," + fmt("%.6g", s.mean) + "," + fmt("%.6g", s.half);
-            row[columns()[c].name] =
-                Json{{"mean", s.mean}, {"ci95", std::isnan(s.half) ? Json(nullptr) : Json(s.half)}};
-        }
-        row["episodes"] = n;
-        csv += "," + std::to_string(n) + "\n";
-        md += "\n";
-        table.push_back(row);
-    }
-    std::string caption =
-        "Closed-loop evaluation: " + std::to_string(scene_seeds.size()) + " scene(s) of the " +
-        (o.scene.file.empty() ? o.split : o.scene.file) + " split x " +
-        std::to_string(seeds.size()) +
-        " seed(s); mean ± 95 % CI half-width over episodes; final state t=" +
-        std::to_string(o.episode.config(0).warmup_steps + o.episode.config(0).method_steps) +
-        ".\n\n";
-    write_text(fs::path(o.out) / "table.md", caption + md);
-    write_text(fs::path(o.out) / "table.csv", csv);
-    const Json all{{"split", o.split},   {"scenes", scene_seeds}, {"seeds", seeds},
-                   {"methods", methods}, {"table", table},        {"episodes", episodes}};
-    write_text(fs::path(o.out) / "table.json", all.dump(1) + "\n");
+    const std::size_t final_step =
+        o.episode.config(0).warmup_steps + o.episode.config(0).method_steps;
+    const std::string table = write_eval_tables(out, id, rows, final_step);
     if (o.json) {
-        std::cout << all.dump(2) << "\n";
+        std::ifstream in(out / "table.json");
+        std::cout << Json::parse(in).dump(2) << "\n";
     } else {
-        std::cout << caption << md << "\nwrote "
-                  << (fs::path(o.out) / "table.{md,csv,json}").string() << " and episodes.csv in "
-                  << fmt("%.1f", progress.seconds()) << " s\n";
+        std::cout << table << "\nwrote " << (out / "table.{md,csv,json}").string()
+                  << ", episodes.csv and episodes.jsonl";
+        if (shard.count > 1) {
+            std::cout << " (shard " << shard.text() << "; `wonder merge` combines the shards)";
+        }
+        std::cout << " in " << fmt("%.1f", progress.seconds()) << " s\n";
     }
     return 0;
 }
@@ -245,6 +254,14 @@ Command add_eval_command(CLI::App& app) {
     eval_cmd->add_option("--seeds", eval.seeds, "episode seeds, e.g. 0-5 or 0,3")
         ->capture_default_str();
     eval_cmd->add_option("--out,-o", eval.out, "output directory")->capture_default_str();
+    eval_cmd
+        ->add_option("--shard", eval.shard,
+                     "run shard i of N (i/N): the i-th of N contiguous blocks of the (scene, "
+                     "seed) items; `wonder merge` combines the N folders")
+        ->capture_default_str();
+    eval_cmd->add_flag("--resume", eval.resume,
+                       "keep the episodes already in --out (same sweep and shard) and run the "
+                       "rest");
     eval_cmd->add_flag("--json", eval.json, "print the JSON instead of the Markdown table");
     eval_cmd->add_flag("--quiet,-q", eval.quiet, "no progress bar");
     return {eval_cmd, [options] {

@@ -1,7 +1,7 @@
-// The wonder program: restoration episodes (run), the closed-loop table (eval), the
-// composition-gap experiment (gap), the payload table (payload), scene tools (scene) and, with
-// the learned components, world-model training (train). Each subcommand is its own file; this
-// one parses the command line and runs the one that was named.
+// The wonder program: restoration episodes (run), the closed-loop table (eval) and the merge
+// of its shards (merge), the composition-gap experiment (gap), the payload table (payload), scene
+// tools (scene) and, with the learned components, world-model training (train). Each subcommand is
+// its own file; this one parses the command line and runs the one that was named.
 #include <exception>
 #include <iostream>
 #include <string>
@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(0, 1);
 
     // The first is what `wonder` alone runs.
-    std::vector<Command> commands{add_run_command(app), add_eval_command(app), add_gap_command(app),
+    std::vector<Command> commands{add_run_command(app), add_eval_command(app),
+                                  add_merge_command(app), add_gap_command(app),
                                   add_payload_command(app)};
 #ifdef WONDER_HAVE_LEARNED
     commands.push_back(add_train_command(app));
