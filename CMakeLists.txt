@@ -24,6 +24,8 @@ option(WONDER_WITH_SIMULATOR
   "Provide the simulator components wonder::physics, wonder::swarm (Embree 3) and wonder::draw (libpng)"
   ON)
 option(WONDER_WITH_NN "Provide wonder::nn (needs Eigen 3.4)" ON)
+option(WONDER_WITH_MPI
+  "Let the wonder program's sweeps run under mpirun when Open MPI is installed (docs/cluster.md)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

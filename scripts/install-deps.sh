@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libembree-dev libtbb-dev
   doctest-dev libbenchmark-dev libcli11-dev
   libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev libpng-dev
+  libopenmpi-dev openmpi-bin
 )
 missing=()
 for package in "${packages[@]}"; do

@@ -13,6 +13,19 @@ if(TARGET wonder::training)
   target_compile_definitions(wonder_cli PRIVATE WONDER_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   target_compile_definitions(wonder_cli PRIVATE WONDER_HAVE_LEARNED)
 endif()
+# Optional: under mpirun the sweeps split their work items over the ranks (mpi_world.hpp). MPI
+# is initialised only when a launcher started the process, so without mpirun nothing changes.
+if(WONDER_WITH_MPI)
+  # The CXX component: the project enables no C compiler; only the C API is used (mpi.h).
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    target_link_libraries(wonder_cli PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(wonder_cli PRIVATE WONDER_HAVE_MPI)
+    message(STATUS "wonder: the wonder program runs its sweeps under mpirun (MPI ${MPI_CXX_VERSION})")
+  else()
+    message(STATUS "wonder: no MPI found; sweeps run as one process or as --shard i/N")
+  endif()
+endif()
 install(TARGETS wonder_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Bad input must give a message naming the problem and a non-zero exit, never a crash.
@@ -71,6 +84,13 @@ if(WONDER_BUILD_TESTS)
   add_test(NAME cli/eval_shards COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
     -DOUT=eval-shards -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/eval_shards.cmake")
   set_tests_properties(cli/eval_shards PROPERTIES TIMEOUT 600)
+  if(WONDER_WITH_MPI AND MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+    add_test(NAME cli/eval_mpi COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tests/eval_mpi.sh"
+      $<TARGET_FILE:wonder_cli> eval-mpi "${MPIEXEC_EXECUTABLE}")
+    # Its mpirun launches use both cores; RUN_SERIAL keeps ctest -j from adding more.
+    set_tests_properties(cli/eval_mpi PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+      PASS_REGULAR_EXPRESSION "resumed with 3 ranks: the same files")
+  endif()
   add_test(NAME cli/payload COMMAND wonder_cli payload)
   set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
   if(TARGET wonder::training)

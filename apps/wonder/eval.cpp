@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "eval_tables.hpp"
+#include "mpi_world.hpp"
 #include "render.hpp"
 #include "sweep.hpp"
 
@@ -116,7 +118,18 @@ int cmd_eval(const EvalOptions& o) {
     if (!o.scene.file.empty()) {
         o.scene.validate();
     }
-    const Shard shard = parse_shard(o.shard);
+    // The folder holds shard `folder` of the sweep; this process runs the block `work` of it:
+    // the same without mpirun, rank r of P's block under it (the folder then holds the whole).
+    const MpiWorld& world = MpiWorld::get();
+    const Shard folder = parse_shard(o.shard);
+    if (world.parallel() && folder.count != 1) {
+        fail(ErrorCode::invalid_argument,
+             "--shard under mpirun: the ranks already split the sweep; use one or the other");
+    }
+    const Shard work = world.parallel() ? Shard{static_cast<std::size_t>(world.rank()),
+                                                static_cast<std::size_t>(world.size())}
+                                        : folder;
+    const bool root = world.rank() == 0;
     const auto scene_count = EpisodeOptions::count(o.scenes, "--scenes", 0, 1000);
     std::vector<std::uint64_t> scene_seeds;
     if (o.scene.file.empty()) {
@@ -129,9 +142,28 @@ int cmd_eval(const EvalOptions& o) {
     const Json id = eval_identity(o, scene_seeds, seeds, methods);
     const Json manifest{{"command", "eval"},
                         {"sweep", id},
-                        {"shard", {{"index", shard.index}, {"count", shard.count}}}};
+                        {"shard", {{"index", folder.index}, {"count", folder.count}}}};
     const fs::path rows_file = out / "episodes.jsonl";
     const fs::path timings_file = out / "timings.csv";
+    // Under mpirun every rank appends to files of its own (one writer per file); rank 0
+    // combines them at the end. A resumed run reads them all, whatever P wrote them.
+    const std::string suffix = world.parallel() ? ".rank-" + std::to_string(world.rank()) : "";
+    const fs::path my_rows = world.parallel() ? out / ("episodes" + suffix + ".jsonl") : rows_file;
+    const fs::path my_timings =
+        world.parallel() ? out / ("timings" + suffix + ".csv") : timings_file;
+    const auto rank_files = [&](const std::string& stem, const std::string& ext) {
+        std::vector<fs::path> files;
+        if (fs::is_directory(out)) {
+            for (const auto& entry : fs::directory_iterator(out)) {
+                const std::string name = entry.path().filename().string();
+                if (name.rfind(stem + ".rank-", 0) == 0 && entry.path().extension() == ext) {
+                    files.push_back(entry.path());
+                }
+            }
+        }
+        std::sort(files.begin(), files.end());
+        return files;
+    };
     // The episodes this folder already holds, when resuming the same sweep and shard.
     std::map<EpisodeKey, Json> finished;
     if (o.resume && fs::exists(out / "sweep.json")) {
@@ -142,35 +174,51 @@ int cmd_eval(const EvalOptions& o) {
                  diff.empty() ? "shard" : diff,
                  " differs); use another --out, or drop --resume to start it again");
         }
-        for (Json& row : read_json_lines(rows_file)) {
-            const EpisodeKey key = key_of(row, id, rows_file.string());
-            finished.emplace(key, std::move(row));
+        std::vector<fs::path> files{rows_file};
+        for (const auto& f : rank_files("episodes", ".jsonl")) {
+            files.push_back(f);
+        }
+        for (const auto& file : files) {
+            for (Json& row : read_json_lines(file)) {
+                const EpisodeKey key = key_of(row, id, file.string());
+                finished.emplace(key, std::move(row));
+            }
         }
     }
-    make_dir(out);
-    write_text(out / "sweep.json", manifest.dump(1) + "\n");
-    // Rewritten from what is kept: drops a last line cut short by an interruption.
-    std::string kept;
-    for (const auto& [key, row] : finished) {
-        kept += row.dump() + "\n";
+    world.barrier();  // every rank has read the folder before rank 0 rewrites it
+    if (root) {
+        make_dir(out);
+        write_text(out / "sweep.json", manifest.dump(1) + "\n");
+        // Rewritten from what is kept: drops a last line cut short by an interruption.
+        std::string kept;
+        for (const auto& [key, row] : finished) {
+            kept += row.dump() + "\n";
+        }
+        write_text(rows_file, kept);
+        for (const auto& f : rank_files("episodes", ".jsonl")) {
+            fs::remove(f);
+        }
+        if (finished.empty() || !fs::exists(timings_file)) {
+            write_text(timings_file, "scene,seed,method,seconds\n");
+        }
     }
-    write_text(rows_file, kept);
-    if (finished.empty() || !fs::exists(timings_file)) {
-        write_text(timings_file, "scene,seed,method,seconds\n");
-    }
-    // Work items: (scene, seed) in scene-major order; this shard's block of them.
+    world.barrier();
+    // Work items: (scene, seed) in scene-major order; this process's block of them.
     const std::size_t items = scene_seeds.size() * seeds.size();
     const auto owned = [&](std::size_t si, std::size_t k) {
-        return shard.owns(si * seeds.size() + k, items);
+        return work.owns(si * seeds.size() + k, items);
     };
-    const std::size_t total = (shard.end(items) - shard.begin(items)) * methods.size();
-    Progress progress(!o.quiet);
-    std::size_t done = finished.size();
+    const std::size_t total = (work.end(items) - work.begin(items)) * methods.size();
+    Progress progress(!o.quiet && root);
+    std::size_t done = 0;
+    std::string my_timing_lines;
     for (std::size_t si = 0; si < scene_seeds.size(); ++si) {
         bool missing = false;
         for (std::size_t k = 0; k < seeds.size(); ++k) {
             for (std::size_t m = 0; m < methods.size(); ++m) {
-                missing = missing || (owned(si, k) && !finished.contains({si, k, m}));
+                const bool mine = owned(si, k);
+                done += mine && finished.contains({si, k, m}) ? 1 : 0;
+                missing = missing || (mine && !finished.contains({si, k, m}));
             }
         }
         if (!missing) {
@@ -188,6 +236,15 @@ int cmd_eval(const EvalOptions& o) {
                     continue;
                 }
                 const std::string& m = methods[mi];
+                if (world.parallel()) {
+                    // What mpirun's output shows last for a rank that dies: its work item.
+                    // One write, so that the ranks' lines do not interleave.
+                    const std::string line = "wonder eval: rank " + std::to_string(world.rank()) +
+                                             " of " + std::to_string(world.size()) + ": " +
+                                             env.scene().name + " seed " + std::to_string(seed) +
+                                             " " + m + "\n";
+                    std::cerr.write(line.data(), static_cast<std::streamsize>(line.size()));
+                }
                 const double t0 = progress.seconds();
                 const auto r = run_episode(
                     env, registry, m, o.episode.config(seed), o.episode.method_options(),
@@ -205,15 +262,54 @@ int cmd_eval(const EvalOptions& o) {
                     row[c.name] = number_json(c.value(r));
                 }
                 // On disk at once, so an interrupted sweep resumes after its last episode.
-                append_json_line(rows_file, row);
-                std::ofstream(timings_file, std::ios::app)
-                    << r.scene << "," << seed << "," << m << ","
-                    << fmt("%.2f", progress.seconds() - t0) << "\n";
+                append_json_line(my_rows, row);
+                const std::string timing = r.scene + "," + std::to_string(seed) + "," + m + "," +
+                                           fmt("%.2f", progress.seconds() - t0) + "\n";
+                std::ofstream(my_timings, std::ios::app) << timing;
+                my_timing_lines += timing;
                 finished.emplace(EpisodeKey{si, k, mi}, std::move(row));
             }
         }
     }
     progress.finish();
+    // Rank 0 collects every rank's episodes (whatever the file systems the ranks see).
+    std::string mine;
+    for (const auto& [key, row] : finished) {
+        if (owned(key.scene, key.seed)) {
+            mine += row.dump() + "\n";
+        }
+    }
+    const auto all_rows = world.gather(mine);
+    const auto all_timings = world.gather(my_timing_lines);
+    if (!root) {
+        return 0;
+    }
+    if (world.parallel()) {
+        for (const auto& text : all_rows) {
+            std::istringstream lines(text);
+            for (std::string line; std::getline(lines, line);) {
+                Json row = Json::parse(line);
+                const EpisodeKey key = key_of(row, id, "rank output");
+                finished.emplace(key, std::move(row));
+            }
+        }
+        std::string kept;
+        for (const auto& [key, row] : finished) {
+            kept += row.dump() + "\n";
+        }
+        write_text(rows_file, kept);
+        std::ofstream timings(timings_file, std::ios::app);
+        for (const auto& text : all_timings) {
+            timings << text;
+        }
+        timings.close();
+        for (const auto& f : rank_files("episodes", ".jsonl")) {
+            fs::remove(f);
+        }
+        for (const auto& f : rank_files("timings", ".csv")) {
+            fs::remove(f);
+        }
+    }
     std::vector<EpisodeRow> rows;
     for (const auto& [key, row] : finished) {
         rows.push_back({key, row});
@@ -227,8 +323,11 @@ int cmd_eval(const EvalOptions& o) {
     } else {
         std::cout << table << "\nwrote " << (out / "table.{md,csv,json}").string()
                   << ", episodes.csv and episodes.jsonl";
-        if (shard.count > 1) {
-            std::cout << " (shard " << shard.text() << "; `wonder merge` combines the shards)";
+        if (folder.count > 1) {
+            std::cout << " (shard " << folder.text() << "; `wonder merge` combines the shards)";
+        }
+        if (world.parallel()) {
+            std::cout << " (" << world.size() << " MPI ranks)";
         }
         std::cout << " in " << fmt("%.1f", progress.seconds()) << " s\n";
     }

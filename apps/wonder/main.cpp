@@ -13,6 +13,7 @@
 #include <wonder/version.hpp>
 
 #include "commands.hpp"
+#include "mpi_world.hpp"
 
 int main(int argc, char** argv) {
     using namespace wonder_cli;
@@ -47,6 +48,12 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
         // wonder::Error and everything else: a message naming the problem, never a crash.
         std::cerr << "\nwonder: error: " << e.what() << "\n";
+        if (wonder_cli::MpiWorld::get().parallel()) {
+            // The other ranks may be waiting for this one in a collective: stop them all.
+            std::cerr << "wonder: rank " << wonder_cli::MpiWorld::get().rank()
+                      << " failed; stopping the launch\n";
+            wonder_cli::MpiWorld::get().abort(1);
+        }
         return 1;
     }
 }

@@ -1,0 +1,138 @@
+// The processes of one `mpirun` launch (Open MPI's C API), or this process alone (issue 12).
+// MPI is an optional component: without it (WONDER_HAVE_MPI undefined) the world is always one
+// process. With it, MPI is initialised only when the process was started by a launcher
+// (mpirun, srun: it sets OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK), so a plain `wonder run`
+// never touches MPI. Only what the sweeps need: rank, size, a gather of text to rank 0 in rank
+// order, a broadcast from rank 0, and abort (a rank that fails stops the whole launch instead
+// of leaving the others waiting in a collective).
+#ifndef WONDER_APPS_WONDER_MPI_WORLD_HPP
+#define WONDER_APPS_WONDER_MPI_WORLD_HPP
+
+#include <cstddef>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#ifdef WONDER_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace wonder_cli {
+
+class MpiWorld {
+public:
+    //! The world of this process: initialises MPI on first call when launched by mpirun.
+    static MpiWorld& get() {
+        static MpiWorld world;
+        return world;
+    }
+
+    MpiWorld(const MpiWorld&) = delete;
+    MpiWorld& operator=(const MpiWorld&) = delete;
+
+    [[nodiscard]] int rank() const noexcept { return rank_; }
+    [[nodiscard]] int size() const noexcept { return size_; }
+    //! True when more than one process takes part.
+    [[nodiscard]] bool parallel() const noexcept { return size_ > 1; }
+
+    //! Every rank's text at rank 0, in rank order; the other ranks get nothing.
+    [[nodiscard]] std::vector<std::string> gather(const std::string& mine) const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            int length = static_cast<int>(mine.size());
+            std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
+            MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+            std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
+            std::size_t total = 0;
+            for (std::size_t r = 0; r < lengths.size(); ++r) {
+                offsets[r] = static_cast<int>(total);
+                total += static_cast<std::size_t>(lengths[r]);
+            }
+            std::string all(rank_ == 0 ? total : 0, '\0');
+            MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(),
+                        MPI_CHAR, 0, MPI_COMM_WORLD);
+            std::vector<std::string> out;
+            if (rank_ == 0) {
+                for (std::size_t r = 0; r < lengths.size(); ++r) {
+                    out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
+                                             static_cast<std::size_t>(lengths[r])));
+                }
+            }
+            return out;
+        }
+#endif
+        return {mine};
+    }
+
+    //! Rank 0's text on every rank.
+    [[nodiscard]] std::string broadcast(const std::string& from_root) const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            int length = static_cast<int>(from_root.size());
+            MPI_Bcast(&length, 1, MPI_INT, 0, MPI_COMM_WORLD);
+            std::string text =
+                rank_ == 0 ? from_root : std::string(static_cast<std::size_t>(length), '\0');
+            MPI_Bcast(text.data(), length, MPI_CHAR, 0, MPI_COMM_WORLD);
+            return text;
+        }
+#endif
+        return from_root;
+    }
+
+    //! Waits for every rank.
+    void barrier() const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            MPI_Barrier(MPI_COMM_WORLD);
+        }
+#endif
+    }
+
+    //! Stops every process of the launch with `code` (MPI_Abort); alone, std::exit.
+    [[noreturn]] void abort(int code) const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            MPI_Abort(MPI_COMM_WORLD, code);
+        }
+#endif
+        std::exit(code);
+    }
+
+private:
+    MpiWorld() {
+#ifdef WONDER_HAVE_MPI
+        if (launched()) {
+            MPI_Init(nullptr, nullptr);
+            initialised_ = true;
+            MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+            MPI_Comm_size(MPI_COMM_WORLD, &size_);
+        }
+#endif
+    }
+
+    ~MpiWorld() {
+#ifdef WONDER_HAVE_MPI
+        if (initialised_) {
+            MPI_Finalize();
+        }
+#endif
+    }
+
+    [[nodiscard]] static bool launched() noexcept {
+        for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"}) {
+            if (std::getenv(name) != nullptr) {
+                return true;
+            }
+        }
+        return false;
+    }
+
+    int rank_ = 0;
+    int size_ = 1;
+    bool initialised_ = false;
+};
+
+}  // namespace wonder_cli
+
+#endif  // WONDER_APPS_WONDER_MPI_WORLD_HPP
