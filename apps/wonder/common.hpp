@@ -409,7 +409,7 @@ inline void check_method(const MethodRegistry& registry, const std::string& name
     if (!registry.contains(name)) {
         const bool learned = name == "wonder" || name == "wonder-dr" ||
                              name == "wonder-no-election" || name == "wonder-no-alternating" ||
-                             name == "wonder-r1";
+                             name == "wonder-r1" || name == "stacca-learned";
         fail(ErrorCode::invalid_argument, "unknown method '", name,
              "' (known: ", registry.joined_names(), ")",
              learned ? "; the learned methods need their model files in --models DIR "

@@ -63,6 +63,21 @@ TEST_CASE("learned methods run episodes through the registry and keep C = 1") {
             }
         }
     }
+    // The learned STACCA-style baseline: no negotiation, no evaluation, no messages.
+    {
+        swarm::RadioEnvironment env(small_scene(3), small_params());
+        const auto result = swarm::run_episode(env, registry, "stacca-learned", config);
+        std::size_t decisions = 0;
+        for (const auto& s : result.steps) {
+            if (s.decision) {
+                ++decisions;
+                CHECK_FALSE(s.stats.negotiated);
+                CHECK(s.stats.evaluations == 0);
+                CHECK(s.stats.bits == 0);
+            }
+        }
+        CHECK(decisions > 0);
+    }
     // A stage-1 file (no election) gives only the method that needs none.
     swarm::MethodRegistry stage1;
     LearnedModelFiles f;
@@ -72,6 +87,47 @@ TEST_CASE("learned methods run episodes through the registry and keep C = 1") {
     CHECK(stage1.contains("wonder-no-election"));
     CHECK_FALSE(stage1.contains("wonder"));
     CHECK_FALSE(stage1.contains("wonder-r1"));
+}
+
+TEST_CASE("stacca-learned takes every UAV's best candidate under the empty context") {
+    // The plan against a brute-force reading of the same world model: UAV by UAV, the
+    // candidate of the highest score with no commits known.
+    const std::uint64_t seed = derive_seed(81, 3);
+    CAPTURE(seed);
+    swarm::RadioEnvironment env(small_scene(3), small_params());
+    const LearnedBundle bundle = random_bundle(11);
+    const onboard::LearnedWorldModel model(*bundle.world);
+    onboard::ParallelPlanner<onboard::LearnedWorldModel> planner(model);
+    const auto map = static_map_of(env);
+    Rng rng(seed);
+    std::size_t moved = 0;
+    for (int trial = 0; trial < 4; ++trial) {
+        env.set_positions(random_feasible(env.lattice(), 6, rng));
+        const onboard::OnboardEnvironment on = onboard_view_of(env, *map);
+        const onboard::OnboardPlan plan = planner.plan(on, 0);
+        CHECK(plan.negotiation.commits.empty());
+        CHECK(plan.total_bits() == 0);
+        for (std::size_t i = 0; i < on.agent_count(); ++i) {
+            const AgentId a = agent_at(i);
+            const auto& c = on.candidates(a);
+            const auto& n = on.neighbours(a);
+            const AgentView<onboard::OnboardEnvironment> view{
+                a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
+                std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
+            CandidateScores scores;
+            model.score(view, {}, scores);
+            std::size_t best = 0;
+            for (std::size_t k = 1; k < scores.size(); ++k) {
+                if (scores.score(k) > scores.score(best)) {
+                    best = k;  // the first of equal scores, as the tie-break order does
+                }
+            }
+            REQUIRE(plan.plan.choice(a).has_value());
+            CHECK(plan.plan.choice(a)->index() == best);
+            moved += plan.plan.choice(a) != on.hover_candidate(a) ? 1 : 0;
+        }
+    }
+    CHECK(moved > 0);
 }
 
 TEST_CASE("a deployable method decides the same when only the radio field changes") {
@@ -106,6 +162,19 @@ TEST_CASE("a deployable method decides the same when only the radio field change
     }
     CHECK(fields_differ == 6);  // the truth really changed
     CHECK(moved > 0);           // and the decisions were not trivially empty
+    // The same for the learned STACCA-style baseline.
+    LearnedParallelMethod pa(bundle);
+    LearnedParallelMethod pb(bundle);
+    Rng again(seed);
+    for (int trial = 0; trial < 6; ++trial) {
+        const auto points = random_feasible(a.lattice(), 6, again);
+        a.set_positions(points);
+        b.set_positions(points);
+        swarm::DecisionContext ctx;
+        const swarm::Decision da = pa.decide(a, ctx);
+        const swarm::Decision db = pb.decide(b, ctx);
+        CHECK(da.plan == db.plan);
+    }
 }
 
 TEST_CASE("fingerprints name what differs") {

@@ -4,6 +4,7 @@
 #include <wonder/onboard/link_guard.hpp>
 #include <wonder/onboard/observation.hpp>
 #include <wonder/onboard/onboard_environment.hpp>
+#include <wonder/onboard/parallel_planner.hpp>
 #include <wonder/onboard/planner.hpp>
 #include <wonder/onboard/static_map.hpp>
 #include <wonder/onboard/uav_view.hpp>

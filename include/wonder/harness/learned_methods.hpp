@@ -8,9 +8,12 @@
 //! | `wonder-no-election` | as `wonder` | deterministic reduction (greedy, End when no score is positive) | R |
 //! | `wonder-no-alternating` | stage 1 JEPA (`wonder-stage2.wnn`) | PPO actor after stage 2 | R |
 //! | `wonder-r1` | as `wonder` | as `wonder` | 1 |
-//! Every one is deployable: it runs the on-board planner (onboard/planner.hpp) behind the link
-//! guard through harness::DeployableMethod. A model file is a bundle: the four JEPA networks,
-//! the election's networks when it was trained, and metadata (fingerprint.hpp).
+//! | `stacca-learned` | as `wonder` | none: each UAV its own best, all together | - |
+//! Every one is deployable: it runs an on-board planner through harness::DeployableMethod (the
+//! WONDER rows onboard/planner.hpp behind the link guard; `stacca-learned`
+//! onboard/parallel_planner.hpp, the baseline of issue 13, without a guard). A model file is a
+//! bundle: the four JEPA networks, the election's networks when it was trained, and metadata
+//! (fingerprint.hpp).
 #ifndef WONDER_HARNESS_LEARNED_METHODS_HPP
 #define WONDER_HARNESS_LEARNED_METHODS_HPP
 
@@ -28,6 +31,7 @@
 #include <wonder/nn/election_actor.hpp>
 #include <wonder/nn/jepa.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/onboard/parallel_planner.hpp>
 #include <wonder/onboard/planner.hpp>
 #include <wonder/onboard/world_model.hpp>
 #include <wonder/reference/greedy_policy.hpp>
@@ -130,6 +134,34 @@ private:
     DeployableMethod<Planner> method_;
 };
 
+//! `stacca-learned`: the deployable STACCA-style method (onboard/parallel_planner.hpp) over a
+//! bundle's world model: each UAV's best trajectory against the hover base, all applied
+//! together, no negotiation, no guard.
+class LearnedParallelMethod final : public swarm::Method {
+public:
+    using Planner = onboard::ParallelPlanner<onboard::LearnedWorldModel>;
+
+    explicit LearnedParallelMethod(LearnedBundle bundle)
+        : bundle_(std::move(bundle)),
+          model_(*bundle_.world),
+          method_(std::make_unique<Planner>(model_)) {}
+
+    LearnedParallelMethod(const LearnedParallelMethod&) = delete;
+    LearnedParallelMethod& operator=(const LearnedParallelMethod&) = delete;
+
+    [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
+                                         const swarm::DecisionContext& ctx) override {
+        swarm::Decision d = method_.decide(env, ctx);
+        d.stats.negotiated = false;  // each UAV decides alone
+        return d;
+    }
+
+private:
+    LearnedBundle bundle_;
+    onboard::LearnedWorldModel model_;
+    DeployableMethod<Planner> method_;
+};
+
 //! The election of a bundle: its actor, greedy (the most probable action).
 [[nodiscard]] inline nn::LearnedElection election_of(const LearnedBundle& b, const char* name) {
     if (!b.election) {
@@ -177,6 +209,13 @@ inline void add_learned_methods(swarm::MethodRegistry& registry, const LearnedMo
             "WONDER w/o election module: deterministic reduction (greedy) on the JEPA scores",
             *files.wonder, false, std::nullopt);
         add("wonder-r1", "WONDER w/o multi-round negotiation: R = 1", *files.wonder, true, 1);
+        registry.add(
+            "stacca-learned",
+            "STACCA-style, learned: each UAV's best trajectory by the JEPA world model "
+            "with the others hovering, all applied together; no negotiation, deployable",
+            [b = *files.wonder](const swarm::MethodOptions&) -> std::unique_ptr<swarm::Method> {
+                return std::make_unique<LearnedParallelMethod>(b);
+            });
     }
     if (files.stage2) {
         add("wonder-no-alternating", "WONDER w/o alternating update: stage 1 and 2 only",
