@@ -40,5 +40,6 @@ for m in order:
         t = 1.959964 if n >= 30 else T[n - 2]
         f = FORMAT.get(c, "%.1f")
         cells.append((f % mean) + " ± " + (f % (t * sd / math.sqrt(n))))
-    secs = sum(float(r["seconds"]) for r in mine) / n if "seconds" in mine[0] else float("nan")
+    timed = [float(r["seconds"]) for r in mine if r.get("seconds") not in (None, "")]
+    secs = sum(timed) / len(timed) if timed else float("nan")
     print("| " + m + " | " + " | ".join(cells) + " | %d | %.1f |" % (n, secs))
