@@ -93,13 +93,7 @@ void BM_LearnedScoring(benchmark::State& state) {
     CandidateScores out;
     for (auto _ : state) {
         for (std::size_t i = 0; i < on.agent_count(); ++i) {
-            const AgentId a = agent_at(i);
-            const auto& c = on.candidates(a);
-            const auto& n = on.neighbours(a);
-            const AgentView<onboard::OnboardEnvironment> view{
-                a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
-                std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
-            model.score(view, {}, out);
+            model.score(onboard::agent_view(on, agent_at(i)), {}, out);
             benchmark::DoNotOptimize(out.scores().data());
         }
     }

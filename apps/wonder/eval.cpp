@@ -165,7 +165,7 @@ int cmd_eval(const EvalOptions& o) {
         return files;
     };
     // The episodes this folder already holds, when resuming the same sweep and shard.
-    std::map<EpisodeKey, Json> finished;
+    EpisodeRows finished;
     if (o.resume && fs::exists(out / "sweep.json")) {
         const Json old = read_manifest(out);
         const std::string diff = first_difference(old.at("sweep"), id);
@@ -190,11 +190,7 @@ int cmd_eval(const EvalOptions& o) {
         make_dir(out);
         write_text(out / "sweep.json", manifest.dump(1) + "\n");
         // Rewritten from what is kept: drops a last line cut short by an interruption.
-        std::string kept;
-        for (const auto& [key, row] : finished) {
-            kept += row.dump() + "\n";
-        }
-        write_text(rows_file, kept);
+        write_text(rows_file, json_lines(finished));
         for (const auto& f : rank_files("episodes", ".jsonl")) {
             fs::remove(f);
         }
@@ -266,25 +262,27 @@ int cmd_eval(const EvalOptions& o) {
                 const std::string timing = r.scene + "," + std::to_string(seed) + "," + m + "," +
                                            fmt("%.2f", progress.seconds() - t0) + "\n";
                 std::ofstream(my_timings, std::ios::app) << timing;
-                my_timing_lines += timing;
+                if (world.parallel()) {
+                    my_timing_lines += timing;  // for rank 0's timings.csv
+                }
                 finished.emplace(EpisodeKey{si, k, mi}, std::move(row));
             }
         }
     }
     progress.finish();
-    // Rank 0 collects every rank's episodes (whatever the file systems the ranks see).
-    std::string mine;
-    for (const auto& [key, row] : finished) {
-        if (owned(key.scene, key.seed)) {
-            mine += row.dump() + "\n";
-        }
-    }
-    const auto all_rows = world.gather(mine);
-    const auto all_timings = world.gather(my_timing_lines);
-    if (!root) {
-        return 0;
-    }
     if (world.parallel()) {
+        // Rank 0 collects every rank's episodes (whatever the file systems the ranks see).
+        EpisodeRows mine;
+        for (const auto& [key, row] : finished) {
+            if (owned(key.scene, key.seed)) {
+                mine.emplace(key, row);
+            }
+        }
+        const auto all_rows = world.gather(json_lines(mine));
+        const auto all_timings = world.gather(my_timing_lines);
+        if (!root) {
+            return 0;
+        }
         for (const auto& text : all_rows) {
             std::istringstream lines(text);
             for (std::string line; std::getline(lines, line);) {
@@ -293,11 +291,7 @@ int cmd_eval(const EvalOptions& o) {
                 finished.emplace(key, std::move(row));
             }
         }
-        std::string kept;
-        for (const auto& [key, row] : finished) {
-            kept += row.dump() + "\n";
-        }
-        write_text(rows_file, kept);
+        write_text(rows_file, json_lines(finished));
         std::ofstream timings(timings_file, std::ios::app);
         for (const auto& text : all_timings) {
             timings << text;
@@ -310,18 +304,11 @@ int cmd_eval(const EvalOptions& o) {
             fs::remove(f);
         }
     }
-    std::vector<EpisodeRow> rows;
-    for (const auto& [key, row] : finished) {
-        rows.push_back({key, row});
-    }
-    const std::size_t final_step =
-        o.episode.config(0).warmup_steps + o.episode.config(0).method_steps;
-    const std::string table = write_eval_tables(out, id, rows, final_step);
+    const EvalTables tables = write_eval_tables(out, id, finished);
     if (o.json) {
-        std::ifstream in(out / "table.json");
-        std::cout << Json::parse(in).dump(2) << "\n";
+        std::cout << tables.json.dump(2) << "\n";
     } else {
-        std::cout << table << "\nwrote " << (out / "table.{md,csv,json}").string()
+        std::cout << tables.markdown << "\nwrote " << (out / "table.{md,csv,json}").string()
                   << ", episodes.csv and episodes.jsonl";
         if (folder.count > 1) {
             std::cout << " (shard " << folder.text() << "; `wonder merge` combines the shards)";

@@ -85,11 +85,18 @@ struct EpisodeKey {
     auto operator<=>(const EpisodeKey&) const = default;
 };
 
-//! One finished episode of an eval sweep: its key, scene name and the columns' values.
-struct EpisodeRow {
-    EpisodeKey key;
-    Json json;  // scene, scene_seed, seed, method, one entry per column
-};
+//! The finished episodes of an eval sweep in its fixed order: per key, the row written to
+//! episodes.jsonl (scene, scene_seed, seed, method, one entry per column).
+using EpisodeRows = std::map<EpisodeKey, Json>;
+
+//! The rows as JSON lines, in key order (the content of episodes.jsonl).
+inline std::string json_lines(const EpisodeRows& rows) {
+    std::string text;
+    for (const auto& [key, row] : rows) {
+        text += row.dump() + "\n";
+    }
+    return text;
+}
 
 //! The key of a stored row within the sweep `id`; throws naming the file on a row that does
 //! not belong to it.
@@ -110,12 +117,17 @@ inline EpisodeKey key_of(const Json& row, const Json& id, const std::string& whe
     return {index("scene_seed", "scene_seeds"), index("seed", "seeds"), index("method", "methods")};
 }
 
-//! table.md, table.csv, table.json and episodes.csv of a sweep from its rows (in key order):
-//! the same bytes whoever ran the episodes and in whatever order they finished.
-inline std::string write_eval_tables(const std::filesystem::path& out,
-                                     const Json& id,
-                                     const std::vector<EpisodeRow>& rows,
-                                     std::size_t final_step) {
+//! What write_eval_tables wrote: the caption and Markdown table, and table.json's content.
+struct EvalTables {
+    std::string markdown;
+    Json json;
+};
+
+//! table.md, table.csv, table.json and episodes.csv of the sweep `id` from its rows: the same
+//! bytes whoever ran the episodes and in whatever order they finished.
+inline EvalTables write_eval_tables(const std::filesystem::path& out,
+                                    const Json& id,
+                                    const EpisodeRows& rows) {
     const auto methods = id.at("methods").get<std::vector<std::string>>();
     std::map<std::string, std::vector<std::vector<double>>> values;  // method -> column -> values
     for (const auto& m : methods) {
@@ -127,18 +139,18 @@ inline std::string write_eval_tables(const std::filesystem::path& out,
     }
     episodes_csv += "\n";
     Json episodes = Json::array();
-    for (const auto& r : rows) {
-        const auto& m = r.json.at("method").get_ref<const std::string&>();
-        episodes_csv += r.json.at("scene").get<std::string>() + "," +
-                        std::to_string(r.json.at("seed").get<std::uint64_t>()) + "," + m;
+    for (const auto& [key, row] : rows) {
+        const auto& m = row.at("method").get_ref<const std::string&>();
+        episodes_csv += row.at("scene").get<std::string>() + "," +
+                        std::to_string(row.at("seed").get<std::uint64_t>()) + "," + m;
         for (std::size_t c = 0; c < columns().size(); ++c) {
-            const double v = json_number(r.json.at(columns()[c].name), columns()[c].name);
+            const double v = json_number(row.at(columns()[c].name), columns()[c].name);
             values[m][c].push_back(v);
             episodes_csv += ',';
             episodes_csv += fmt("%.6g", v);
         }
         episodes_csv += "\n";
-        episodes.push_back(r.json);
+        episodes.push_back(row);
     }
     std::string md = "| Method |";
     std::string sep = "|---|";
@@ -170,6 +182,8 @@ inline std::string write_eval_tables(const std::filesystem::path& out,
         table.push_back(row);
     }
     const std::size_t scenes = id.at("scene_seeds").size();
+    const std::size_t final_step = id.at("episode").at("warmup").get<std::size_t>() +
+                                   id.at("episode").at("steps").get<std::size_t>();
     const std::string caption = "Closed-loop evaluation: " + std::to_string(scenes) +
                                 " scene(s) of the " + id.at("split").get<std::string>() +
                                 " split x " + std::to_string(id.at("seeds").size()) +
@@ -183,7 +197,7 @@ inline std::string write_eval_tables(const std::filesystem::path& out,
                    {"seeds", id.at("seeds")}, {"methods", id.at("methods")},
                    {"table", table},          {"episodes", episodes}};
     write_text(out / "table.json", all.dump(1) + "\n");
-    return caption + md;
+    return {caption + md, all};
 }
 
 }  // namespace wonder_cli

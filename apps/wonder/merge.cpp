@@ -31,8 +31,7 @@ int cmd_merge(const MergeOptions& o) {
         fail(ErrorCode::invalid_argument, "merge: no shard folders given");
     }
     Json id;
-    std::size_t final_step = 0;
-    std::map<EpisodeKey, Json> rows;
+    EpisodeRows rows;
     std::size_t count = 0;
     std::vector<bool> seen_shard;
     for (const auto& input : o.inputs) {
@@ -65,9 +64,6 @@ int cmd_merge(const MergeOptions& o) {
             rows.emplace(key, std::move(row));
         }
     }
-    // The final state's step, for the caption.
-    final_step = id.at("episode").at("warmup").get<std::size_t>() +
-                 id.at("episode").at("steps").get<std::size_t>();
     const std::size_t expected =
         id.at("scene_seeds").size() * id.at("seeds").size() * id.at("methods").size();
     if (rows.size() != expected && !o.partial) {
@@ -86,17 +82,11 @@ int cmd_merge(const MergeOptions& o) {
     }
     const fs::path out = o.out;
     make_dir(out);
-    std::string kept;
-    std::vector<EpisodeRow> ordered;
-    for (const auto& [key, row] : rows) {
-        kept += row.dump() + "\n";
-        ordered.push_back({key, row});
-    }
-    write_text(out / "episodes.jsonl", kept);
+    write_text(out / "episodes.jsonl", json_lines(rows));
     const Json manifest{
         {"command", "eval"}, {"sweep", id}, {"shard", {{"index", 0}, {"count", 1}}}};
     write_text(out / "sweep.json", manifest.dump(1) + "\n");
-    std::cout << write_eval_tables(out, id, ordered, final_step) << "\nmerged " << o.inputs.size()
+    std::cout << write_eval_tables(out, id, rows).markdown << "\nmerged " << o.inputs.size()
               << " shard(s), " << rows.size() << " episodes, into "
               << (out / "table.{md,csv,json}").string() << "\n";
     return 0;

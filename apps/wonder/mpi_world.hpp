@@ -3,7 +3,7 @@
 // process. With it, MPI is initialised only when the process was started by a launcher
 // (mpirun, srun: it sets OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK), so a plain `wonder run`
 // never touches MPI. Only what the sweeps need: rank, size, a gather of text to rank 0 in rank
-// order, a broadcast from rank 0, and abort (a rank that fails stops the whole launch instead
+// order, a barrier, and abort (a rank that fails stops the whole launch instead
 // of leaving the others waiting in a collective).
 #ifndef WONDER_APPS_WONDER_MPI_WORLD_HPP
 #define WONDER_APPS_WONDER_MPI_WORLD_HPP
@@ -63,21 +63,6 @@ public:
         }
 #endif
         return {mine};
-    }
-
-    //! Rank 0's text on every rank.
-    [[nodiscard]] std::string broadcast(const std::string& from_root) const {
-#ifdef WONDER_HAVE_MPI
-        if (parallel()) {
-            int length = static_cast<int>(from_root.size());
-            MPI_Bcast(&length, 1, MPI_INT, 0, MPI_COMM_WORLD);
-            std::string text =
-                rank_ == 0 ? from_root : std::string(static_cast<std::size_t>(length), '\0');
-            MPI_Bcast(text.data(), length, MPI_CHAR, 0, MPI_COMM_WORLD);
-            return text;
-        }
-#endif
-        return from_root;
     }
 
     //! Waits for every rank.

@@ -49,20 +49,19 @@ struct Shard {
 
 //! Parses "i/N" with 0 <= i < N <= 100000; throws naming --shard otherwise.
 inline Shard parse_shard(const std::string& text) {
+    // One pass: digits, a slash, digits; anything else is the one error below.
     const auto slash = text.find('/');
-    const auto number = [&](const std::string& part) -> long long {
-        if (part.empty() || part.size() > 6 ||
-            part.find_first_not_of("0123456789") != std::string::npos) {
-            fail(ErrorCode::invalid_argument, "--shard: expected i/N with 0 <= i < N (got '", text,
-                 "')");
-        }
-        return std::stoll(part);
+    const auto digits = [](const std::string& part) {
+        return !part.empty() && part.size() <= 6 &&
+               part.find_first_not_of("0123456789") == std::string::npos;
     };
-    if (slash == std::string::npos) {
-        number("");
+    if (slash == std::string::npos || !digits(text.substr(0, slash)) ||
+        !digits(text.substr(slash + 1))) {
+        fail(ErrorCode::invalid_argument, "--shard: expected i/N with 0 <= i < N (got '", text,
+             "')");
     }
-    const long long i = number(text.substr(0, slash));
-    const long long n = number(text.substr(slash + 1));
+    const long long i = std::stoll(text.substr(0, slash));
+    const long long n = std::stoll(text.substr(slash + 1));
     if (n < 1 || n > 100000 || i >= n) {
         fail(ErrorCode::invalid_argument, "--shard: expected i/N with 0 <= i < N (got '", text,
              "')");

@@ -109,13 +109,8 @@ TEST_CASE("stacca-learned takes every UAV's best candidate under the empty conte
         CHECK(plan.total_bits() == 0);
         for (std::size_t i = 0; i < on.agent_count(); ++i) {
             const AgentId a = agent_at(i);
-            const auto& c = on.candidates(a);
-            const auto& n = on.neighbours(a);
-            const AgentView<onboard::OnboardEnvironment> view{
-                a, SubgraphId{0}, std::span<const swarm::Trajectory>(c.data(), c.size()),
-                std::span<const AgentId>(n.data(), n.size()), on.observe(a)};
             CandidateScores scores;
-            model.score(view, {}, scores);
+            model.score(onboard::agent_view(on, a), {}, scores);
             std::size_t best = 0;
             for (std::size_t k = 1; k < scores.size(); ++k) {
                 if (scores.score(k) > scores.score(best)) {

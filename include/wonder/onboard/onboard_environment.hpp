@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <wonder/concepts/environment.hpp>
@@ -169,6 +170,17 @@ private:
 static_assert(Environment<OnboardEnvironment>);
 static_assert(ObservingEnvironment<OnboardEnvironment>);
 static_assert(HoverEnvironment<OnboardEnvironment>);
+
+//! UAV i's AgentView in subgraph s: its candidates, its neighbours and its UavView, as the
+//! planners hand them to a world model. The spans point into `env`.
+[[nodiscard]] inline AgentView<OnboardEnvironment> agent_view(const OnboardEnvironment& env,
+                                                              AgentId i,
+                                                              SubgraphId s = SubgraphId{0}) {
+    const auto& candidates = env.candidates(i);
+    const auto& neighbours = env.neighbours(i);
+    return {i, s, std::span<const swarm::Trajectory>(candidates.data(), candidates.size()),
+            std::span<const AgentId>(neighbours.data(), neighbours.size()), env.observe(i)};
+}
 
 }  // namespace wonder::onboard
 

@@ -13,7 +13,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <span>
 #include <vector>
 
 #include <wonder/concepts/world_model.hpp>
@@ -44,13 +43,8 @@ public:
             if (candidates.empty()) {
                 continue;
             }
-            const auto& neighbours = env.neighbours(agent);
-            const AgentView<OnboardEnvironment> view{
-                agent, SubgraphId{0},
-                std::span<const swarm::Trajectory>(candidates.data(), candidates.size()),
-                std::span<const AgentId>(neighbours.data(), neighbours.size()), env.observe(agent)};
             scores_.reset(candidates.size(), model_->latent_dim(), 0);
-            model_->score(view, {}, scores_);
+            model_->score(agent_view(env, agent), {}, scores_);
             scores_.check(agent);
             top_k_indices(scores_.scores(), 1, ranked_);
             if (ranked_.empty()) {

@@ -151,10 +151,8 @@ private:
                 }
             }
             const auto& neighbours = env.neighbours(agent);
-            const AgentView<OnboardEnvironment> view{
-                agent, partition.subgraph_of(agent),
-                std::span<const swarm::Trajectory>(candidates.data(), candidates.size()),
-                std::span<const AgentId>(neighbours.data(), neighbours.size()), env.observe(agent)};
+            const AgentView<OnboardEnvironment> view =
+                agent_view(env, agent, partition.subgraph_of(agent));
             scores_.reset(candidates.size(), model_->latent_dim(), 0);
             if (options_.guard) {
                 guarded_.score(view, context, scores_);
