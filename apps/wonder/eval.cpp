@@ -53,53 +53,17 @@ struct EvalOptions {
     bool quiet = false;
 };
 
-//! What the episodes of an eval sweep depend on: the split, the work items, the episode and
-//! scene options, the model files of the learned methods among them. Shards of one sweep, and
-//! a run resumed in its folder, must agree on all of it.
+//! What the episodes of an eval sweep depend on: the split and work items besides what every
+//! sweep's episodes depend on (episode_identity).
 Json eval_identity(const EvalOptions& o,
                    const std::vector<std::uint64_t>& scene_seeds,
                    const std::vector<std::uint64_t>& seeds,
                    const std::vector<std::string>& methods) {
-    const EpisodeOptions& e = o.episode;
-    Json id{{"version", WONDER_VERSION},
-            {"split", o.scene.file.empty() ? o.split : o.scene.file},
-            {"scene_seeds", scene_seeds},
-            {"seeds", seeds},
-            {"methods", methods},
-            {"episode",
-             {{"uavs", e.uavs},
-              {"warmup", e.warmup},
-              {"steps", e.steps},
-              {"horizon", e.horizon},
-              {"k_c", e.k_c},
-              {"k_dep", e.k_dep},
-              {"rounds", e.rounds},
-              {"propagation", e.propagation},
-              {"materials", e.materials},
-              {"reflection_order", e.reflection_order}}},
-            {"scene",
-             {{"cell", o.scene.cell},
-              {"size", o.scene.size},
-              {"window", o.scene.window},
-              {"up_axis", o.scene.up_axis}}}};
-    const MethodRegistry builtin = builtin_methods();
-    bool learned = false;
-    for (const auto& m : methods) {
-        learned = learned || !builtin.contains(m);
-    }
-    if (learned) {
-        Json models = Json::object();
-        const auto add = [&](const char* name, const std::string& file, const char* def) {
-            const fs::path path = file.empty() ? fs::path(e.models) / def : fs::path(file);
-            if (fs::exists(path)) {
-                models[name] = file_digest(path);
-            }
-        };
-        add("wonder", e.model, "wonder.wnn");
-        add("stage2", e.stage2_model, "wonder-stage2.wnn");
-        add("dr", e.dr_model, "wonder-dr.wnn");
-        id["models"] = models;
-    }
+    Json id = episode_identity(o.scene, o.episode, methods);
+    id["split"] = o.scene.file.empty() ? o.split : o.scene.file;
+    id["scene_seeds"] = scene_seeds;
+    id["seeds"] = seeds;
+    id["methods"] = methods;
     return id;
 }
 

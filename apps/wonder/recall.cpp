@@ -15,7 +15,10 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "item_sweep.hpp"
+#include "mpi_world.hpp"
 #include "render.hpp"
+#include "sweep.hpp"
 
 namespace wonder_cli {
 namespace {
@@ -31,6 +34,8 @@ struct RecallOptions {
     std::string method = "wonder-oracle";  //!< the episodes whose states are examined
     long long states = 6;
     std::string out = "wonder-recall";
+    std::string shard = "0/1";
+    bool resume = false;
     bool json = false;
     bool quiet = false;
 };
@@ -74,6 +79,29 @@ Image recall_figure(
     return img;
 }
 
+//! What the records of a recall sweep depend on (item_sweep.hpp).
+Json recall_identity(const RecallOptions& o,
+                     const std::vector<std::string>& splits,
+                     const std::vector<std::string>& labels,
+                     const std::vector<std::string>& model_files,
+                     std::size_t rounds,
+                     std::size_t states) {
+    Json id = episode_identity(o.scene, o.episode, {o.method});
+    Json models = Json::array();
+    for (std::size_t m = 0; m < labels.size(); ++m) {
+        models.push_back({{"label", labels[m]}, {"digest", file_digest(model_files[m])}});
+    }
+    id["recall_models"] = models;
+    id["splits"] = splits;
+    id["scenes"] = o.scenes;
+    id["seeds"] = parse_seed_list(o.seeds);
+    id["seeds_text"] = o.seeds;
+    id["method"] = o.method;
+    id["rounds_R"] = rounds;
+    id["states"] = states;
+    return id;
+}
+
 int cmd_recall(const RecallOptions& o) {
     using namespace wonder::training;
     o.episode.validate();
@@ -90,13 +118,19 @@ int cmd_recall(const RecallOptions& o) {
         wonder::harness::simulator_fingerprint(o.episode.env_params(), o.scene.cell);
     // The models: JEPA (the wonder model file) and DR, as found.
     std::vector<std::string> labels;
+    std::vector<std::string> files;
     std::vector<wonder::harness::LearnedBundle> bundles;
+    const auto file_of = [&](const std::string& explicit_file, const char* name) {
+        return explicit_file.empty() ? (fs::path(o.episode.models) / name).string() : explicit_file;
+    };
     if (auto b = load_learned(o.episode.model, o.episode.models, "wonder.wnn", fingerprint)) {
         labels.push_back("JEPA");
+        files.push_back(file_of(o.episode.model, "wonder.wnn"));
         bundles.push_back(*b);
     }
     if (auto b = load_learned(o.episode.dr_model, o.episode.models, "wonder-dr.wnn", fingerprint)) {
         labels.push_back("DR");
+        files.push_back(file_of(o.episode.dr_model, "wonder-dr.wnn"));
         bundles.push_back(*b);
     }
     if (bundles.empty()) {
@@ -122,7 +156,7 @@ int cmd_recall(const RecallOptions& o) {
         std::uint64_t scene = 0;
         std::uint64_t seed = 0;
     };
-    std::vector<Work> work;
+    std::vector<Work> work;  // the items: split, then scene, then seed
     for (const auto& split : splits) {
         for (const auto scene : split_scene_seeds(split, scene_count)) {
             for (const auto seed : seeds) {
@@ -130,34 +164,93 @@ int cmd_recall(const RecallOptions& o) {
             }
         }
     }
-    make_dir(o.out);
-    Progress progress(!o.quiet);
-    std::vector<RecallRecord> records;
     const std::size_t rounds = EpisodeOptions::count(o.episode.rounds, "--rounds", 1, 64);
-    for (std::size_t i = 0; i < work.size(); ++i) {
-        progress.show(i, work.size(),
-                      work[i].split + " scene " + std::to_string(work[i].scene) + " seed " +
-                          std::to_string(work[i].seed));
-        SceneOptions so = o.scene;
-        so.city_seed = work[i].scene;
-        RadioEnvironment env(make_scene(so), o.episode.env_params());
-        auto method = registry.create(o.method, o.episode.method_options());
-        measure_recall(env, *method, o.episode.config(work[i].seed), models, rounds, states,
-                       work[i].split, work[i].scene, records);
+    const ItemSweepSpec spec{"recall",
+                             recall_identity(o, splits, labels, files, rounds, states),
+                             work.size(),
+                             o.out,
+                             parse_shard(o.shard),
+                             o.resume};
+    const ItemResults results = run_item_sweep(
+        spec,
+        [&](std::size_t i) {
+            SceneOptions so = o.scene;
+            so.city_seed = work[i].scene;
+            RadioEnvironment env(make_scene(so), o.episode.env_params());
+            auto method = registry.create(o.method, o.episode.method_options());
+            std::vector<RecallRecord> records;
+            measure_recall(env, *method, o.episode.config(work[i].seed), models, rounds, states,
+                           work[i].split, work[i].scene, records);
+            Json rows = Json::array();
+            for (const RecallRecord& r : records) {
+                rows.push_back({r.model, r.state, r.round, r.local_rank, r.global_rank, r.active});
+            }
+            return Json{{"split", work[i].split},
+                        {"scene_seed", work[i].scene},
+                        {"seed", work[i].seed},
+                        {"records", rows}};
+        },
+        [&](std::size_t i) {
+            return work[i].split + " scene " + std::to_string(work[i].scene) + " seed " +
+                   std::to_string(work[i].seed);
+        },
+        o.quiet);
+    if (MpiWorld::get().rank() != 0) {
+        return 0;
     }
-    progress.show(work.size(), work.size(), "done");
-    progress.finish();
+    if (spec.folder.count > 1) {
+        std::cout << "shard " << spec.folder.text() << " of the recall sweep: " << results.size()
+                  << " of its items in " << o.out
+                  << "/items.jsonl; `wonder merge` combines the shards\n";
+        return 0;
+    }
+    const SweepOutputs outputs = write_recall_outputs(o.out, spec.identity, results);
+    std::cout << (o.json ? outputs.json.dump(2) + "\n" : outputs.markdown);
+    return 0;
+}
 
+}  // namespace
+
+//! Writes recall.csv, recall.json and recall.png of a recall sweep from its items' results in
+//! item order; returns the Markdown table and the JSON.
+SweepOutputs write_recall_outputs(const std::filesystem::path& out,
+                                  const Json& id,
+                                  const ItemResults& results) {
+    using namespace wonder::training;
+    namespace fs = std::filesystem;
+    std::vector<RecallRecord> records;
+    for (const auto& [k, result] : results) {
+        for (const auto& row : result.at("records")) {
+            RecallRecord r;
+            r.split = result.at("split").get<std::string>();
+            r.scene_seed = result.at("scene_seed").get<std::uint64_t>();
+            r.episode_seed = result.at("seed").get<std::uint64_t>();
+            r.model = row.at(0).get<std::size_t>();
+            r.state = row.at(1).get<std::size_t>();
+            r.round = row.at(2).get<std::size_t>();
+            r.local_rank = row.at(3).get<std::size_t>();
+            r.global_rank = row.at(4).get<std::size_t>();
+            r.active = row.at(5).get<std::size_t>();
+            records.push_back(std::move(r));
+        }
+    }
+    std::vector<std::string> labels;
+    for (const auto& m : id.at("recall_models")) {
+        labels.push_back(m.at("label").get<std::string>());
+    }
+    const auto splits = id.at("splits").get<std::vector<std::string>>();
+    const auto rounds = id.at("rounds_R").get<std::size_t>();
+    const auto states = id.at("states").get<std::size_t>();
     // Tables.
     std::string csv = "split,model,k_c,rounds,recall,lo,hi,recall_after_reductions,lo_r,hi_r\n";
-    Json json{{"method", o.method},
+    Json json{{"method", id.at("method")},
               {"rounds_R", rounds},
               {"states_per_episode", states},
-              {"seeds", o.seeds},
+              {"seeds", id.at("seeds_text")},
               {"results", Json::array()}};
     std::vector<std::vector<std::vector<RecallEstimate>>> local(
-        models.size(), std::vector<std::vector<RecallEstimate>>(splits.size()));
-    for (std::size_t m = 0; m < models.size(); ++m) {
+        labels.size(), std::vector<std::vector<RecallEstimate>>(splits.size()));
+    for (std::size_t m = 0; m < labels.size(); ++m) {
         for (std::size_t s = 0; s < splits.size(); ++s) {
             for (std::size_t k = 1; k <= 5; ++k) {
                 const RecallEstimate a = recall_estimate(records, splits[s], m, k, false, k);
@@ -178,30 +271,25 @@ int cmd_recall(const RecallOptions& o) {
             }
         }
     }
-    write_text(fs::path(o.out) / "recall.csv", csv);
-    write_text(fs::path(o.out) / "recall.json", json.dump(2) + "\n");
-    recall_figure(labels, splits, local).write_png(fs::path(o.out) / "recall.png");
-    if (o.json) {
-        std::cout << json.dump(2) << "\n";
-        return 0;
-    }
-    std::printf(
-        "| split | model | K_c | rounds | recall (95 %% CI) | after reductions (95 %% CI) |\n");
-    std::printf("|---|---|---|---|---|---|\n");
+    write_text(out / "recall.csv", csv);
+    write_text(out / "recall.json", json.dump(2) + "\n");
+    recall_figure(labels, splits, local).write_png(out / "recall.png");
+    std::string md =
+        "| split | model | K_c | rounds | recall (95 % CI) | after reductions (95 % CI) |\n"
+        "|---|---|---|---|---|---|\n";
     for (const auto& r : json["results"]) {
-        std::printf("| %s | %s | %d | %d | %.3f (%.3f-%.3f) | %.3f (%.3f-%.3f) |\n",
-                    r["split"].get<std::string>().c_str(), r["model"].get<std::string>().c_str(),
-                    r["k_c"].get<int>(), r["rounds"].get<int>(), r["recall"].get<double>(),
-                    r["ci95"][0].get<double>(), r["ci95"][1].get<double>(),
-                    r["recall_after_reductions"].get<double>(),
-                    r["ci95_after_reductions"][0].get<double>(),
-                    r["ci95_after_reductions"][1].get<double>());
+        md += "| " + r["split"].get<std::string>() + " | " + r["model"].get<std::string>() + " | " +
+              std::to_string(r["k_c"].get<int>()) + " | " + std::to_string(r["rounds"].get<int>()) +
+              " | " + fmt("%.3f", r["recall"].get<double>()) + " (" +
+              fmt("%.3f", r["ci95"][0].get<double>()) + "-" +
+              fmt("%.3f", r["ci95"][1].get<double>()) + ") | " +
+              fmt("%.3f", r["recall_after_reductions"].get<double>()) + " (" +
+              fmt("%.3f", r["ci95_after_reductions"][0].get<double>()) + "-" +
+              fmt("%.3f", r["ci95_after_reductions"][1].get<double>()) + ") |\n";
     }
-    std::printf("wrote %s/recall.csv, recall.json, recall.png\n", o.out.c_str());
-    return 0;
+    md += "wrote " + out.string() + "/recall.csv, recall.json, recall.png\n";
+    return {md, json};
 }
-
-}  // namespace
 
 Command add_recall_command(CLI::App& app) {
     auto options = std::make_shared<RecallOptions>();
@@ -221,6 +309,12 @@ Command add_recall_command(CLI::App& app) {
     cmd->add_option("--states", recall.states, "synchronisation states examined per episode")
         ->capture_default_str();
     cmd->add_option("--out,-o", recall.out, "output directory")->capture_default_str();
+    cmd->add_option("--shard", recall.shard,
+                    "run shard i of N (i/N): the i-th of N contiguous blocks of the (split, "
+                    "scene, seed) items; `wonder merge` combines the N folders")
+        ->capture_default_str();
+    cmd->add_flag("--resume", recall.resume,
+                  "keep the episodes already in --out (same sweep and shard) and run the rest");
     cmd->add_flag("--json", recall.json, "print JSON");
     cmd->add_flag("--quiet,-q", recall.quiet, "no progress bar");
     return {cmd, [options] {

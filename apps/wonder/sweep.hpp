@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include <wonder/version.hpp>
+
 #include "common.hpp"
 
 namespace wonder_cli {
@@ -158,6 +160,56 @@ inline std::vector<Json> read_json_lines(const std::filesystem::path& path) {
         rows.push_back(std::move(row));
     }
     return rows;
+}
+
+//! The digests of the model files the learned methods load, as found.
+inline Json model_digests(const EpisodeOptions& e) {
+    Json models = Json::object();
+    const auto add = [&](const char* name, const std::string& file, const char* def) {
+        const std::filesystem::path path =
+            file.empty() ? std::filesystem::path(e.models) / def : std::filesystem::path(file);
+        if (std::filesystem::exists(path)) {
+            models[name] = file_digest(path);
+        }
+    };
+    add("wonder", e.model, "wonder.wnn");
+    add("stage2", e.stage2_model, "wonder-stage2.wnn");
+    add("dr", e.dr_model, "wonder-dr.wnn");
+    return models;
+}
+
+//! What every sweep's episodes depend on besides its work items: the version, the episode and
+//! scene options, and the digests of the model files of the learned methods among `methods`.
+//! Shards of one sweep, and a run resumed in its folder, must agree on all of it.
+inline Json episode_identity(const SceneOptions& scene,
+                             const EpisodeOptions& e,
+                             const std::vector<std::string>& methods) {
+    Json id{{"version", WONDER_VERSION},
+            {"episode",
+             {{"uavs", e.uavs},
+              {"warmup", e.warmup},
+              {"steps", e.steps},
+              {"horizon", e.horizon},
+              {"k_c", e.k_c},
+              {"k_dep", e.k_dep},
+              {"rounds", e.rounds},
+              {"propagation", e.propagation},
+              {"materials", e.materials},
+              {"reflection_order", e.reflection_order}}},
+            {"scene",
+             {{"cell", scene.cell},
+              {"size", scene.size},
+              {"window", scene.window},
+              {"up_axis", scene.up_axis}}}};
+    const MethodRegistry builtin = builtin_methods();
+    bool learned = false;
+    for (const auto& m : methods) {
+        learned = learned || !builtin.contains(m);
+    }
+    if (learned) {
+        id["models"] = model_digests(e);
+    }
+    return id;
 }
 
 //! The first key in which two manifests' "sweep" objects differ ("" when equal).
