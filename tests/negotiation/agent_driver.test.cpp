@@ -1,0 +1,148 @@
+// One AgentDriver per agent, each knowing only its own agent, stepped slot by slot over the
+// in-memory transport, must give exactly SyncDriver's negotiation: plan, sources, commits,
+// rounds, status and every traffic counter, although AgentDriver runs all R rounds (it cannot
+// know that nobody will propose again) where SyncDriver skips the idle ones.
+#include <memory>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <wonder/negotiation/agent_driver.hpp>
+#include <wonder/negotiation/negotiate.hpp>
+#include <wonder/reference/greedy_policy.hpp>
+#include <wonder/reference/oracle_model.hpp>
+#include <wonder/reference/synthetic_environment.hpp>
+
+#include "support/instances.hpp"
+
+using namespace wonder;
+using reference::GreedyPolicy;
+using reference::OracleModel;
+using reference::ToyEnvironment;
+
+namespace {
+
+//! Every agent's outcome from lockstep AgentDrivers over one InMemoryTransport.
+template <class E, class Model, class Pol>
+std::vector<AgentOutcome<trajectory_t<E>>> run_per_agent(const E& env,
+                                                         const Model& model,
+                                                         const Pol& policy,
+                                                         const NegotiationParams& params) {
+    const Graph graph = a2a_graph(env);
+    const Partition partition = Partition::cliques(graph);
+    InMemoryTransport transport(graph);
+    std::vector<std::unique_ptr<AgentDriver<E, Model, Pol>>> drivers;
+    for (std::size_t i = 0; i < env.agent_count(); ++i) {
+        drivers.push_back(std::make_unique<AgentDriver<E, Model, Pol>>());
+        drivers.back()->start(env, agent_at(i), model, policy, partition, params);
+    }
+    const std::size_t slots = params.rounds * slots_per_round(params.k_dep);
+    for (std::size_t slot = 0; slot < slots; ++slot) {
+        for (auto& driver : drivers) {
+            REQUIRE_FALSE(driver->finished());
+            driver->send_slot(transport);
+        }
+        transport.deliver();
+        for (auto& driver : drivers) {
+            driver->receive_slot(transport);
+        }
+    }
+    std::vector<AgentOutcome<trajectory_t<E>>> outcomes;
+    for (const auto& driver : drivers) {
+        CHECK(driver->finished());
+        CHECK(driver->outcome().slots == slots);
+        outcomes.push_back(driver->outcome());
+    }
+    return outcomes;
+}
+
+template <class T>
+void check_same(const NegotiationResult<T>& per_agent, const NegotiationResult<T>& sync) {
+    CHECK(per_agent.plan == sync.plan);
+    CHECK(per_agent.source == sync.source);
+    CHECK(per_agent.commits == sync.commits);
+    CHECK(per_agent.rounds_run == sync.rounds_run);
+    CHECK(per_agent.status == sync.status);
+    CHECK(per_agent.traffic == sync.traffic);
+}
+
+}  // namespace
+
+TEST_CASE("the phase schedule is SyncDriver's: local, relay, votes, announcements") {
+    CHECK(slots_per_round(2) == 13);
+    CHECK(slot_phase(0, 2) == Phase::local);
+    CHECK(slot_phase(1, 2) == Phase::relay_cross);
+    CHECK(slot_phase(2, 2) == Phase::relay_intra);
+    CHECK(slot_phase(4, 2) == Phase::relay_intra);
+    CHECK(slot_phase(5, 2) == Phase::vote_cross);
+    CHECK(slot_phase(8, 2) == Phase::vote_intra);
+    CHECK(slot_phase(9, 2) == Phase::announce_cross);
+    CHECK(slot_phase(12, 2) == Phase::announce_intra);
+    CHECK(slots_per_round(0) == 1);
+}
+
+TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances") {
+    std::size_t idle_rounds = 0;
+    for (std::uint64_t index = 0; index < 200; ++index) {
+        const auto spec = test::varied_spec(index);
+        CAPTURE(index);
+        CAPTURE(spec.agents);
+        CAPTURE(test::topology_name(spec.topology));
+        CAPTURE(spec.params.k_dep);
+        CAPTURE(spec.params.rounds);
+        const ToyEnvironment env = test::make_environment(spec);
+        const OracleModel model(env);
+        if (index % 2 == 0) {
+            const GreedyPolicy policy;
+            const auto sync = negotiate(env, model, policy, spec.params);
+            const auto outcomes = run_per_agent(env, model, policy, spec.params);
+            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync);
+            idle_rounds += spec.params.rounds - sync.rounds_run;
+        } else {
+            const test::SoftmaxPolicy policy;
+            const auto sync = negotiate(env, model, policy, spec.params);
+            const auto outcomes = run_per_agent(env, model, policy, spec.params);
+            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync);
+            idle_rounds += spec.params.rounds - sync.rounds_run;
+        }
+    }
+    // The family must contain negotiations SyncDriver cut short, or the idle rounds are untested.
+    CHECK(idle_rounds > 50);
+}
+
+TEST_CASE("per-agent drivers equal SyncDriver on the synthetic swarm of the socket tests") {
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        CAPTURE(seed);
+        const reference::SyntheticEnvironment env(10, 8, seed);
+        const reference::SyntheticModel model(28, seed + 100);
+        const GreedyPolicy policy;
+        const NegotiationParams params;
+        const auto sync = negotiate(env, model, policy, params);
+        const auto outcomes = run_per_agent(env, model, policy, params);
+        check_same(swarm_outcome<std::uint32_t>(outcomes), sync);
+        CHECK(sync.traffic.total_bits() > 0);
+    }
+}
+
+TEST_CASE("an AgentDriver refuses bad use by name") {
+    const reference::SyntheticEnvironment env(4, 3, 1);
+    const reference::SyntheticModel model(2, 1);
+    const GreedyPolicy policy;
+    const Partition partition = Partition::cliques(a2a_graph(env));
+    AgentDriver<reference::SyntheticEnvironment, reference::SyntheticModel, GreedyPolicy> driver;
+    CHECK_THROWS_WITH_AS(driver.start(env, AgentId{4}, model, policy, partition, {}),
+                         doctest::Contains("agent 4 is not in the partition of 4 agents"), Error);
+    NegotiationParams zero;
+    zero.rounds = 0;
+    driver.start(env, AgentId{1}, model, policy, partition, zero);
+    CHECK(driver.finished());
+    InMemoryTransport transport(a2a_graph(env));
+    CHECK_THROWS_WITH_AS(driver.send_slot(transport), doctest::Contains("after its last slot"),
+                         Error);
+    AgentOutcome<std::uint32_t> twice;
+    twice.agent = AgentId{0};
+    const std::vector<AgentOutcome<std::uint32_t>> outcomes{twice, twice};
+    CHECK_THROWS_WITH_AS((void)swarm_outcome<std::uint32_t>(outcomes),
+                         doctest::Contains("outcome of agent 0 appears twice among 2 agents"),
+                         Error);
+}
