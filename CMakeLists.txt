@@ -24,6 +24,9 @@ option(WONDER_WITH_SIMULATOR
   "Provide the simulator components wonder::physics, wonder::swarm (Embree 3) and wonder::draw (libpng)"
   ON)
 option(WONDER_WITH_NN "Provide wonder::nn (needs Eigen 3.4)" ON)
+option(WONDER_WITH_ZMQ
+  "Provide wonder::zmq, the ZeroMQ transport for agents in separate processes, when cppzmq is installed (docs/transports.md)"
+  ON)
 option(WONDER_WITH_MPI
   "Let the wonder program's sweeps run under mpirun when Open MPI is installed (docs/cluster.md)" ON)
 
@@ -83,6 +86,17 @@ if(WONDER_WITH_SIMULATOR AND WONDER_WITH_NN)
   wonder_component(harness DEPENDS onboard)
   # Training the on-board models from oracle labels of the simulator (alg:wonder_training).
   wonder_component(training DEPENDS harness)
+endif()
+
+if(WONDER_WITH_ZMQ)
+  # The protocol's Transport over ZeroMQ sockets: one agent per process. Optional like MPI: ON
+  # uses cppzmq when it is installed, and everything else builds without it.
+  find_package(cppzmq CONFIG QUIET)
+  if(cppzmq_FOUND)
+    wonder_component(zmq LINKS cppzmq FIND "cppzmq CONFIG")
+  else()
+    message(STATUS "wonder: no cppzmq found; wonder::zmq (agents over sockets) is not built")
+  endif()
 endif()
 
 # ---- Warnings for our own programs only, never for the exported targets ----------------------

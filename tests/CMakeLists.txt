@@ -48,7 +48,7 @@ endforeach()
 find_package(yaml-cpp CONFIG REQUIRED)
 wonder_test_suite(examples LIBS yaml-cpp ODR odr.cpp)
 # One suite per optional component, linking just that component (and so what it stands on).
-foreach(component draw physics swarm nn onboard harness training)
+foreach(component draw physics swarm nn onboard harness training zmq)
   if(TARGET wonder::${component})
     set(odr odr.cpp)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${component}/odr_${component}.cpp")
@@ -57,6 +57,13 @@ foreach(component draw physics swarm nn onboard harness training)
     wonder_test_suite(${component} LIBS wonder::${component} ODR ${odr})
   endif()
 endforeach()
+
+# tests/zmq start examples/zmq_agent as separate processes (one per agent).
+if(TARGET wonder_test_zmq AND WONDER_BUILD_EXAMPLES)
+  target_compile_definitions(wonder_test_zmq PRIVATE
+    WONDER_ZMQ_AGENT="$<TARGET_FILE:wonder_example_zmq_agent>")
+  add_dependencies(wonder_test_zmq wonder_example_zmq_agent)
+endif()
 
 # The zero-case guard itself: a doctest run whose filter matches no case must trip the same
 # FAIL_REGULAR_EXPRESSION the discovered tests carry (WILL_FAIL turns that failure into a pass).

@@ -33,6 +33,7 @@ set(allowed_onboard ${core_library} nn onboard physics/scene.hpp physics/embree_
   physics/a2a_link.hpp physics/metrics.hpp swarm/mobility.hpp)
 set(allowed_harness ${core_library} physics swarm nn onboard harness)
 set(allowed_training ${core_library} physics swarm nn onboard harness training)
+set(allowed_zmq ${core_library} zmq)
 
 file(GLOB_RECURSE headers RELATIVE "${INCLUDE_DIR}/wonder" "${INCLUDE_DIR}/wonder/*.hpp")
 if(NOT headers)

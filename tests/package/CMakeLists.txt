@@ -2,7 +2,7 @@
 # as a user would: find_package(wonder CONFIG REQUIRED COMPONENTS ...).
 set(prefix "${CMAKE_CURRENT_BINARY_DIR}/prefix")
 set(components "")
-foreach(component draw physics swarm nn onboard harness training)
+foreach(component draw physics swarm nn onboard harness training zmq)
   if(TARGET wonder::${component})
     list(APPEND components ${component})
   endif()
