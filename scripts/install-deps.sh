@@ -7,6 +7,7 @@ packages=(
   doctest-dev libbenchmark-dev libcli11-dev
   libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev libpng-dev
   libopenmpi-dev openmpi-bin
+  libzmq3-dev cppzmq-dev
 )
 missing=()
 for package in "${packages[@]}"; do

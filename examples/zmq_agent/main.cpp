@@ -96,7 +96,8 @@ int main(int argc, char** argv) {
                    {outcome, transport.digest(self), socket.stats().bits_received})
             << " waited_ms="
             << std::chrono::duration_cast<std::chrono::milliseconds>(socket.stats().waited).count()
-            << '\n'
+            << " messages=" << socket.stats().messages_sent
+            << " wire_bytes=" << socket.stats().wire_bytes_sent << '\n'
             << std::flush;
         return 0;
     } catch (const std::exception& e) {
