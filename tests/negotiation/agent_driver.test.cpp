@@ -36,7 +36,7 @@ std::vector<AgentOutcome<trajectory_t<E>>> run_per_agent(const E& env,
         drivers.push_back(std::make_unique<AgentDriver<E, Model, Pol>>());
         drivers.back()->start(env, agent_at(i), model, policy, partition, params);
     }
-    const std::size_t slots = params.rounds * slots_per_round(params.k_dep);
+    const std::size_t slots = drivers.empty() ? 0 : drivers.front()->total_slots();
     for (std::size_t slot = 0; slot < slots; ++slot) {
         for (auto& driver : drivers) {
             REQUIRE_FALSE(driver->finished());
@@ -69,16 +69,27 @@ void check_same(const NegotiationResult<T>& per_agent, const NegotiationResult<T
 }  // namespace
 
 TEST_CASE("the phase schedule is SyncDriver's: local, relay, votes, announcements") {
-    CHECK(slots_per_round(2) == 13);
-    CHECK(slot_phase(0, 2) == Phase::local);
-    CHECK(slot_phase(1, 2) == Phase::relay_cross);
-    CHECK(slot_phase(2, 2) == Phase::relay_intra);
-    CHECK(slot_phase(4, 2) == Phase::relay_intra);
-    CHECK(slot_phase(5, 2) == Phase::vote_cross);
-    CHECK(slot_phase(8, 2) == Phase::vote_intra);
-    CHECK(slot_phase(9, 2) == Phase::announce_cross);
-    CHECK(slot_phase(12, 2) == Phase::announce_intra);
-    CHECK(slots_per_round(0) == 1);
+    const reference::SyntheticEnvironment env(4, 3, 1);
+    const reference::SyntheticModel model(2, 1);
+    const GreedyPolicy policy;
+    const Partition partition = Partition::cliques(a2a_graph(env));
+    AgentDriver<reference::SyntheticEnvironment, reference::SyntheticModel, GreedyPolicy> driver;
+    driver.start(env, AgentId{0}, model, policy, partition, NegotiationParams{});
+    const std::vector<Phase> expected{
+        Phase::local,         Phase::relay_cross,    Phase::relay_intra,    Phase::relay_cross,
+        Phase::relay_intra,   Phase::vote_cross,     Phase::vote_intra,     Phase::vote_cross,
+        Phase::vote_intra,    Phase::announce_cross, Phase::announce_intra, Phase::announce_cross,
+        Phase::announce_intra};
+    CHECK(std::vector<Phase>(driver.schedule().begin(), driver.schedule().end()) == expected);
+    CHECK(driver.elect_after() == 5);
+    CHECK(driver.decide_after() == 9);
+    CHECK(driver.total_slots() == 39);
+    NegotiationParams flat;
+    flat.k_dep = 0;
+    driver.start(env, AgentId{0}, model, policy, partition, flat);
+    CHECK(driver.schedule().size() == 1);
+    CHECK(driver.elect_after() == 1);
+    CHECK(driver.decide_after() == 1);
 }
 
 TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances") {

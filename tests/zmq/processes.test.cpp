@@ -145,7 +145,7 @@ InMemory run_in_memory(const zmq_agent::SwarmSpec& spec, const zmq_agent::Swarm&
     }
     InMemory result;
     result.heard_bits.assign(spec.agents, 0);
-    const std::size_t slots = spec.params.rounds * slots_per_round(spec.params.k_dep);
+    const std::size_t slots = drivers.empty() ? 0 : drivers.front()->total_slots();
     for (std::size_t slot = 0; slot < slots; ++slot) {
         for (auto& driver : drivers) {
             driver->send_slot(transport);

@@ -8,7 +8,7 @@
 //! | step | what the driver does |
 //! |---|---|
 //! | round start | `begin_round(r)` |
-//! | each slot (1 + 6 K_dep a round, in SyncDriver's order) | `send(phase)` to the transport, `deliver()`, `receive(phase, inbox(self))` |
+//! | each slot of `schedule()` (1 + 6 K_dep a round, in SyncDriver's order) | `send(phase)` to the transport, `deliver()`, `receive(phase, inbox(self))` |
 //! | after the relay slots | `elect()` |
 //! | after the vote slots | `decide()` |
 //! | after the announce slots | `end_round()` |
@@ -60,29 +60,6 @@ struct AgentOutcome {
     std::size_t slots = 0;                     ///< slots it took part in
 };
 
-//! The phase of slot `slot` (0-based) of a round with relay depth `k_dep`, in SyncDriver's order.
-[[nodiscard]] constexpr Phase slot_phase(std::size_t slot, std::size_t k_dep) noexcept {
-    if (slot == 0) {
-        return Phase::local;
-    }
-    const std::size_t s = slot - 1;
-    const std::size_t stage = s / (2 * k_dep);  // 0 relay, 1 vote, 2 announce
-    const bool intra = s % 2 == 1;
-    switch (stage) {
-        case 0:
-            return intra ? Phase::relay_intra : Phase::relay_cross;
-        case 1:
-            return intra ? Phase::vote_intra : Phase::vote_cross;
-        default:
-            return intra ? Phase::announce_intra : Phase::announce_cross;
-    }
-}
-
-//! Slots of one round: the local slot and 2 K_dep each for relay, votes and announcements.
-[[nodiscard]] constexpr std::size_t slots_per_round(std::size_t k_dep) noexcept {
-    return 1 + 6 * k_dep;
-}
-
 template <Environment E, class Model, class Pol>
 requires WorldModel<Model, E> && Policy<Pol, trajectory_t<E>>
 class AgentDriver {
@@ -114,6 +91,7 @@ public:
                          " agents but the environment has ", env.agent_count());
         }
         params_ = params;
+        build_schedule();
         codec_ = PacketCodec<Trajectory>(model.latent_dim());
         agent_.prepare(env, agent, partition, model, policy, params, codec_);
         outcome_ = AgentOutcome<Trajectory>{};
@@ -133,7 +111,16 @@ public:
     [[nodiscard]] bool finished() const noexcept { return finished_; }
     //! The current round (1-based) and phase.
     [[nodiscard]] std::uint32_t round() const noexcept { return round_; }
-    [[nodiscard]] Phase phase() const noexcept { return slot_phase(slot_, params_.k_dep); }
+    [[nodiscard]] Phase phase() const noexcept { return schedule_[slot_]; }
+    //! The slots of one round, in order; elect() runs after the first elect_after() of them,
+    //! decide() after the first decide_after(), end_round() after all.
+    [[nodiscard]] std::span<const Phase> schedule() const noexcept { return schedule_; }
+    [[nodiscard]] std::size_t elect_after() const noexcept { return elect_after_; }
+    [[nodiscard]] std::size_t decide_after() const noexcept { return decide_after_; }
+    //! Slots of the whole negotiation: R rounds of schedule().size() slots.
+    [[nodiscard]] std::size_t total_slots() const noexcept {
+        return params_.rounds * schedule_.size();
+    }
 
     //! First half of a slot: hands this agent's transmission, if any, to the transport.
     template <Transport T>
@@ -159,15 +146,14 @@ public:
         require_running("receive_slot");
         agent_.receive(phase(), transport.inbox(agent_.id()));
         ++outcome_.slots;
-        const std::size_t k_dep = params_.k_dep;
         ++slot_;
-        if (slot_ == 1 + 2 * k_dep) {
+        if (slot_ == elect_after_) {
             agent_.elect();
         }
-        if (slot_ == 1 + 4 * k_dep) {
+        if (slot_ == decide_after_) {
             agent_.decide();
         }
-        if (slot_ == slots_per_round(k_dep)) {
+        if (slot_ == schedule_.size()) {
             agent_.end_round();
             if (round_ == params_.rounds) {
                 finished_ = true;
@@ -179,10 +165,10 @@ public:
     }
 
     //! Runs the whole negotiation over a transport that serves this agent alone (its
-    //! deliver() closes the slot for this agent). At most R (1 + 6 K_dep) slots.
+    //! deliver() closes the slot for this agent). Exactly total_slots() slots.
     template <Transport T>
     const AgentOutcome<Trajectory>& run(T& transport) {
-        const std::size_t limit = params_.rounds * slots_per_round(params_.k_dep);
+        const std::size_t limit = total_slots();
         for (std::size_t i = 0; i < limit && !finished_; ++i) {
             send_slot(transport);
             transport.deliver();
@@ -202,6 +188,27 @@ private:
         if (finished_) {
             detail::fail(ErrorCode::protocol_error, "AgentDriver::", what, " for agent ",
                          agent_.id(), " after its last slot");
+        }
+    }
+
+    //! SyncDriver's round (sync_driver.hpp, run_round): the local slot, K_dep relay hops, the
+    //! election, K_dep vote hops, the decision, K_dep announcement hops; two slots a hop.
+    void build_schedule() {
+        schedule_.clear();
+        schedule_.push_back(Phase::local);
+        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
+            schedule_.push_back(Phase::relay_cross);
+            schedule_.push_back(Phase::relay_intra);
+        }
+        elect_after_ = schedule_.size();
+        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
+            schedule_.push_back(Phase::vote_cross);
+            schedule_.push_back(Phase::vote_intra);
+        }
+        decide_after_ = schedule_.size();
+        for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
+            schedule_.push_back(Phase::announce_cross);
+            schedule_.push_back(Phase::announce_intra);
         }
     }
 
@@ -227,8 +234,11 @@ private:
     NegotiationParams params_;
     PacketCodec<Trajectory> codec_{0};
     AgentOutcome<Trajectory> outcome_;
+    std::vector<Phase> schedule_;
+    std::size_t elect_after_ = 0;
+    std::size_t decide_after_ = 0;
     std::uint32_t round_ = 0;
-    std::size_t slot_ = 0;
+    std::size_t slot_ = 0;  ///< position in schedule_
     bool finished_ = true;
 };
 

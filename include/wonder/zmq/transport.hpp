@@ -198,6 +198,25 @@ public:
 
     //! Closes the slot: one message to every neighbour, then one from every neighbour.
     void deliver() {
+        try {
+            close_slot();
+        } catch (const ::zmq::error_t& e) {  // e.g. a signal interrupting a wait
+            detail::fail(ErrorCode::io_error, "agent ", self_, ", slot ", slot_,
+                         ": ZeroMQ error: ", e.what());
+        }
+    }
+
+    //! What this transport's agent heard in the last slot, by sender.
+    [[nodiscard]] std::span<const ReceivedMessage> inbox(AgentId agent) const {
+        if (agent != self_) {
+            detail::fail(ErrorCode::protocol_error, "the ZmqTransport of agent ", self_,
+                         " holds no inbox of agent ", agent);
+        }
+        return inbox_;
+    }
+
+private:
+    void close_slot() {
         for (std::size_t j = 0; j < neighbours_.size(); ++j) {
             send_slot_message(j);
         }
@@ -249,16 +268,6 @@ public:
         ++stats_.slots;
     }
 
-    //! What this transport's agent heard in the last slot, by sender.
-    [[nodiscard]] std::span<const ReceivedMessage> inbox(AgentId agent) const {
-        if (agent != self_) {
-            detail::fail(ErrorCode::protocol_error, "the ZmqTransport of agent ", self_,
-                         " holds no inbox of agent ", agent);
-        }
-        return inbox_;
-    }
-
-private:
     struct Outgoing {
         std::size_t bits = 0;
         std::vector<std::byte> bytes;
