@@ -1,11 +1,13 @@
 // Issue 14 (1): agents as separate processes. Ten examples/zmq_agent processes, one per agent,
 // each building the swarm from the seed and talking to its neighbours over ipc:// sockets in a
-// fresh directory, must produce the in-memory negotiation: the same plan, commits, rounds and
-// bit counts, and the same packets bit for bit (a digest of what every agent heard). Every
-// launch is bounded in time: processes still running at the deadline are killed and the test
-// fails naming them, and a process that fails makes the test fail with its error message.
+// fresh directory (and once over loopback tcp), must produce the in-memory negotiation: the same
+// plan, commits, rounds and bit counts, and the same packets bit for bit (a digest of what every
+// agent heard). Every launch is bounded in time: processes still running at the deadline are killed
+// and the test fails naming them, and a process that fails makes the test fail with its error
+// message.
 #ifdef WONDER_ZMQ_AGENT
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <fstream>
@@ -22,6 +24,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <wonder/core/rng.hpp>
 #include <wonder/negotiation/agent_driver.hpp>
 #include <wonder/negotiation/memory_transport.hpp>
 #include <wonder/negotiation/negotiate.hpp>
@@ -178,6 +181,59 @@ zmq_agent::Report report_of(const Finished& process, std::size_t p) {
                  " printed no report; stderr: ", process.err);
 }
 
+//! Every process succeeded and reported what the in-memory run gives its agent, and together
+//! they give SyncDriver's result.
+void check_matches_memory(const zmq_agent::SwarmSpec& spec,
+                          const zmq_agent::Swarm& swarm,
+                          const std::vector<Finished>& processes) {
+    bool all_ok = true;
+    for (std::size_t p = 0; p < processes.size(); ++p) {
+        CAPTURE(p);
+        CAPTURE(processes[p].err);
+        CHECK(processes[p].status == 0);
+        all_ok = all_ok && processes[p].status == 0;
+    }
+    REQUIRE(all_ok);
+
+    const InMemory memory = run_in_memory(spec, swarm);
+    std::vector<zmq_agent::Outcome> outcomes;
+    std::size_t delivered = 0;
+    std::size_t received = 0;
+    for (std::size_t p = 0; p < processes.size(); ++p) {
+        CAPTURE(p);
+        const zmq_agent::Report report = report_of(processes[p], p);
+        const zmq_agent::Outcome& expected = memory.outcomes[p];
+        const zmq_agent::Outcome& got = report.outcome;
+        REQUIRE(got.agent == agent_at(p));
+        CHECK(got.choice == expected.choice);
+        CHECK(got.source == expected.source);
+        CHECK(got.commit == expected.commit);
+        CHECK(got.active == expected.active);
+        CHECK(got.ended == expected.ended);
+        CHECK(got.proposing_rounds == expected.proposing_rounds);
+        CHECK(got.slots == expected.slots);
+        CHECK(got.traffic == expected.traffic);
+        CHECK(got.delivered_bits == expected.delivered_bits);
+        CHECK(report.received_bits == memory.heard_bits[p]);
+        CHECK(report.digest == memory.digests[p]);
+        delivered += got.delivered_bits;
+        received += report.received_bits;
+        outcomes.push_back(got);
+    }
+    CHECK(received == delivered);
+    // And the swarm's result is SyncDriver's, which skips the idle rounds the agents ran.
+    const auto sockets = swarm_outcome<std::uint32_t>(outcomes);
+    const auto sync = negotiate(swarm.environment, swarm.model, swarm.policy, spec.params);
+    CHECK(sockets.plan == sync.plan);
+    CHECK(sockets.source == sync.source);
+    CHECK(sockets.commits == sync.commits);
+    CHECK(sockets.rounds_run == sync.rounds_run);
+    CHECK(sockets.status == sync.status);
+    CHECK(sockets.traffic == sync.traffic);
+    CHECK(sync.traffic.total_bits() > 0);
+    CHECK_FALSE(sync.commits.empty());
+}
+
 }  // namespace
 
 TEST_CASE("ten agent processes over ZeroMQ negotiate exactly as the in-memory swarm") {
@@ -197,52 +253,37 @@ TEST_CASE("ten agent processes over ZeroMQ negotiate exactly as the in-memory sw
         const auto wall = std::chrono::duration_cast<std::chrono::milliseconds>(
             std::chrono::steady_clock::now() - start);
         MESSAGE("seed ", seed, ": ", spec.agents, " processes finished in ", wall.count(), " ms");
-        bool all_ok = true;
-        for (std::size_t p = 0; p < processes.size(); ++p) {
-            CAPTURE(p);
-            CAPTURE(processes[p].err);
-            CHECK(processes[p].status == 0);
-            all_ok = all_ok && processes[p].status == 0;
-        }
-        REQUIRE(all_ok);
+        check_matches_memory(spec, swarm, processes);
+    }
+}
 
-        const InMemory memory = run_in_memory(spec, swarm);
-        std::vector<zmq_agent::Outcome> outcomes;
-        std::size_t delivered = 0;
-        std::size_t received = 0;
-        for (std::size_t p = 0; p < processes.size(); ++p) {
-            CAPTURE(p);
-            const zmq_agent::Report report = report_of(processes[p], p);
-            const zmq_agent::Outcome& expected = memory.outcomes[p];
-            const zmq_agent::Outcome& got = report.outcome;
-            REQUIRE(got.agent == agent_at(p));
-            CHECK(got.choice == expected.choice);
-            CHECK(got.source == expected.source);
-            CHECK(got.commit == expected.commit);
-            CHECK(got.active == expected.active);
-            CHECK(got.ended == expected.ended);
-            CHECK(got.proposing_rounds == expected.proposing_rounds);
-            CHECK(got.slots == expected.slots);
-            CHECK(got.traffic == expected.traffic);
-            CHECK(got.delivered_bits == expected.delivered_bits);
-            CHECK(report.received_bits == memory.heard_bits[p]);
-            CHECK(report.digest == memory.digests[p]);
-            delivered += got.delivered_bits;
-            received += report.received_bits;
-            outcomes.push_back(got);
+TEST_CASE("ten agent processes agree over tcp on the loopback interface too") {
+    // Ten consecutive ports from a base that depends on this process's id, so concurrent runs
+    // rarely meet; a port that is taken all the same shows as "cannot bind", and the launch is
+    // retried on another base (three attempts at most).
+    zmq_agent::SwarmSpec spec;
+    spec.seed = 11;
+    const zmq_agent::Swarm swarm(spec);
+    for (std::uint64_t attempt = 0; attempt < 3; ++attempt) {
+        CAPTURE(attempt);
+        const wonder::test::TempDir dir("wzmq");
+        Rng rng(derive_seed(static_cast<std::uint64_t>(getpid()), attempt));
+        const std::uint64_t base = 20000 + rng.below(30000);
+        const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(base);
+        std::vector<std::vector<std::string>> arguments;
+        for (std::size_t i = 0; i < spec.agents; ++i) {
+            arguments.push_back(agent_arguments(spec, i, endpoint, 30000));
         }
-        CHECK(received == delivered);
-        // And the swarm's result is SyncDriver's, which skips the idle rounds the agents ran.
-        const auto sockets = swarm_outcome<std::uint32_t>(outcomes);
-        const auto sync = negotiate(swarm.environment, swarm.model, swarm.policy, spec.params);
-        CHECK(sockets.plan == sync.plan);
-        CHECK(sockets.source == sync.source);
-        CHECK(sockets.commits == sync.commits);
-        CHECK(sockets.rounds_run == sync.rounds_run);
-        CHECK(sockets.status == sync.status);
-        CHECK(sockets.traffic == sync.traffic);
-        CHECK(sync.traffic.total_bits() > 0);
-        CHECK_FALSE(sync.commits.empty());
+        const auto processes = run_agents(dir.path(), arguments, std::chrono::seconds(120));
+        const bool port_taken = std::any_of(processes.begin(), processes.end(), [](const auto& p) {
+            return p.err.find("cannot bind") != std::string::npos;
+        });
+        if (port_taken && attempt + 1 < 3) {
+            MESSAGE("a port from ", base, " was taken; trying another base");
+            continue;
+        }
+        check_matches_memory(spec, swarm, processes);
+        return;
     }
 }
 
