@@ -141,13 +141,16 @@ TEST_CASE("an AgentDriver refuses bad use by name") {
     const GreedyPolicy policy;
     const Partition partition = Partition::cliques(a2a_graph(env));
     AgentDriver<reference::SyntheticEnvironment, reference::SyntheticModel, GreedyPolicy> driver;
+    const Graph graph = a2a_graph(env);
+    InMemoryTransport transport(graph);  // the transport keeps a pointer to the graph
+    CHECK_THROWS_WITH_AS((void)driver.run(transport), doctest::Contains("run before start()"),
+                         Error);
     CHECK_THROWS_WITH_AS(driver.start(env, AgentId{4}, model, policy, partition, {}),
                          doctest::Contains("agent 4 is not in the partition of 4 agents"), Error);
     NegotiationParams zero;
     zero.rounds = 0;
     driver.start(env, AgentId{1}, model, policy, partition, zero);
     CHECK(driver.finished());
-    InMemoryTransport transport(a2a_graph(env));
     CHECK_THROWS_WITH_AS(driver.send_slot(transport), doctest::Contains("after its last slot"),
                          Error);
     AgentOutcome<std::uint32_t> twice;

@@ -111,7 +111,9 @@ public:
     [[nodiscard]] bool finished() const noexcept { return finished_; }
     //! The current round (1-based) and phase.
     [[nodiscard]] std::uint32_t round() const noexcept { return round_; }
-    [[nodiscard]] Phase phase() const noexcept { return schedule_[slot_]; }
+    [[nodiscard]] Phase phase() const noexcept {
+        return slot_ < schedule_.size() ? schedule_[slot_] : Phase::local;  // local: finished
+    }
     //! The slots of one round, in order; elect() runs after the first elect_after() of them,
     //! decide() after the first decide_after(), end_round() after all.
     [[nodiscard]] std::span<const Phase> schedule() const noexcept { return schedule_; }
@@ -168,6 +170,9 @@ public:
     //! deliver() closes the slot for this agent). Exactly total_slots() slots.
     template <Transport T>
     const AgentOutcome<Trajectory>& run(T& transport) {
+        if (schedule_.empty()) {
+            detail::fail(ErrorCode::invalid_argument, "AgentDriver::run before start()");
+        }
         const std::size_t limit = total_slots();
         for (std::size_t i = 0; i < limit && !finished_; ++i) {
             send_slot(transport);
