@@ -91,6 +91,19 @@ if(WONDER_BUILD_TESTS)
     set_tests_properties(cli/eval_mpi PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
       PASS_REGULAR_EXPRESSION "resumed with 3 ranks: the same files")
   endif()
+  # gap (and recall, on the shipped models) whole, sharded, resumed and under mpirun.
+  set(wonder_mpiexec "")
+  if(WONDER_WITH_MPI AND MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+    set(wonder_mpiexec "${MPIEXEC_EXECUTABLE}")
+  endif()
+  set(wonder_item_models "")
+  if(TARGET wonder::training)
+    set(wonder_item_models "${PROJECT_SOURCE_DIR}/models")
+  endif()
+  add_test(NAME cli/item_sweeps COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tests/item_sweeps.sh"
+    $<TARGET_FILE:wonder_cli> item-sweeps "${wonder_mpiexec}" "${wonder_item_models}")
+  set_tests_properties(cli/item_sweeps PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "item sweeps: the same bytes every way")
   add_test(NAME cli/payload COMMAND wonder_cli payload)
   set_tests_properties(cli/payload PROPERTIES PASS_REGULAR_EXPRESSION "270.336")
   if(TARGET wonder::training)
@@ -111,6 +124,12 @@ if(WONDER_BUILD_TESTS)
     add_test(NAME cli/train_resumes COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
       -DOUT=train-resume -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/train_resume.cmake")
     set_tests_properties(cli/train_resumes PROPERTIES TIMEOUT 600)
+    if(WONDER_WITH_MPI AND MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+      add_test(NAME cli/train_mpi COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tests/train_mpi.sh"
+        $<TARGET_FILE:wonder_cli> train-mpi "${MPIEXEC_EXECUTABLE}")
+      set_tests_properties(cli/train_mpi PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE
+        PASS_REGULAR_EXPRESSION "P = 1, 2, 3: the same model and sample files")
+    endif()
     add_test(NAME cli/recall_tiny COMMAND wonder_cli recall --model train-tiny/world.wnn
       --models /nonexistent --splits validation --scenes 1 --states 1 --uavs 4 --warmup 5
       --steps 5 -q --out recall-tiny)

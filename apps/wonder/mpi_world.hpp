@@ -2,15 +2,17 @@
 // MPI is an optional component: without it (WONDER_HAVE_MPI undefined) the world is always one
 // process. With it, MPI is initialised only when the process was started by a launcher
 // (mpirun, srun: it sets OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK), so a plain `wonder run`
-// never touches MPI. Only what the sweeps need: rank, size, a gather of text to rank 0 in rank
-// order, a barrier, and abort (a rank that fails stops the whole launch instead
-// of leaving the others waiting in a collective).
+// never touches MPI. Only what the sweeps and training need: rank, size, a gather of text to
+// rank 0 or to every rank, in rank order, a barrier, and abort (a rank that fails stops the whole
+// launch instead of leaving the others waiting in a collective).
 #ifndef WONDER_APPS_WONDER_MPI_WORLD_HPP
 #define WONDER_APPS_WONDER_MPI_WORLD_HPP
 
 #include <cstddef>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -40,7 +42,7 @@ public:
     [[nodiscard]] std::vector<std::string> gather(const std::string& mine) const {
 #ifdef WONDER_HAVE_MPI
         if (parallel()) {
-            int length = static_cast<int>(mine.size());
+            const int length = checked_length(mine.size());
             std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
             MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
             std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
@@ -48,6 +50,7 @@ public:
             for (std::size_t r = 0; r < lengths.size(); ++r) {
                 offsets[r] = static_cast<int>(total);
                 total += static_cast<std::size_t>(lengths[r]);
+                (void)checked_length(total);
             }
             std::string all(rank_ == 0 ? total : 0, '\0');
             MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(),
@@ -58,6 +61,34 @@ public:
                     out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
                                              static_cast<std::size_t>(lengths[r])));
                 }
+            }
+            return out;
+        }
+#endif
+        return {mine};
+    }
+
+    //! Every rank's text at every rank, in rank order (alone: {mine}).
+    [[nodiscard]] std::vector<std::string> all_gather(const std::string& mine) const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            const int length = checked_length(mine.size());
+            std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
+            MPI_Allgather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, MPI_COMM_WORLD);
+            std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
+            std::size_t total = 0;
+            for (std::size_t r = 0; r < lengths.size(); ++r) {
+                offsets[r] = static_cast<int>(total);
+                total += static_cast<std::size_t>(lengths[r]);
+                (void)checked_length(total);
+            }
+            std::string all(total, '\0');
+            MPI_Allgatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(),
+                           offsets.data(), MPI_CHAR, MPI_COMM_WORLD);
+            std::vector<std::string> out;
+            for (std::size_t r = 0; r < lengths.size(); ++r) {
+                out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
+                                         static_cast<std::size_t>(lengths[r])));
             }
             return out;
         }
@@ -102,6 +133,17 @@ private:
             MPI_Finalize();
         }
 #endif
+    }
+
+    //! MPI counts are ints: more than 2 GiB in one collective is refused with a clear error
+    //! rather than overflowing (a sweep's records are far smaller).
+    static int checked_length(std::size_t bytes) {
+        if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+            throw std::length_error("MPI gather of " + std::to_string(bytes) +
+                                    " bytes: more than the 2 GiB one collective can carry; use "
+                                    "more ranks or --shard");
+        }
+        return static_cast<int>(bytes);
     }
 
     [[nodiscard]] static bool launched() noexcept {

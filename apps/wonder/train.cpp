@@ -5,12 +5,19 @@
 // election actor by PPO in closed loop with the world model frozen. Stage 3: alternations of
 // fresh labels from the learned method's own negotiations, a world-model update, and PPO on
 // fresh rollouts.
+//
+// Under `mpirun -n P` (issue 12) the episodes are spread over the ranks: each labels its block
+// of the missing sample files, and each runs its block of every PPO batch's rollouts, which
+// every rank then receives in episode order; the fits and updates, which are sequential, run on
+// every rank alike, so every rank holds the same models without sending them, and the files
+// are the same bytes for any P. Rank 0 alone writes; --out must be a folder every rank sees.
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -36,7 +43,9 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "mpi_world.hpp"
 #include "render.hpp"
+#include "sweep.hpp"
 
 namespace wonder_cli {
 namespace {
@@ -166,6 +175,180 @@ std::size_t job_count(const TrainOptions& o) {
     return EpisodeOptions::count(o.jobs, "--jobs", 1, 64);
 }
 
+//! This process's contiguous block of `count` episodes: all of them alone, rank r's under
+//! mpirun (a Shard of P).
+Shard rank_block() {
+    const MpiWorld& world = MpiWorld::get();
+    return {static_cast<std::size_t>(world.rank()), static_cast<std::size_t>(world.size())};
+}
+
+bool root_rank() {
+    return MpiWorld::get().rank() == 0;
+}
+
+//! Under mpirun, the work item a rank starts, on stderr in one write (the ranks' lines do not
+//! interleave): the last such line of a rank that dies names what it was doing.
+void announce(const std::string& item) {
+    const MpiWorld& world = MpiWorld::get();
+    if (world.parallel()) {
+        const std::string line = "wonder train: rank " + std::to_string(world.rank()) + " of " +
+                                 std::to_string(world.size()) + ": " + item + "\n";
+        std::cerr.write(line.data(), static_cast<std::streamsize>(line.size()));
+    }
+}
+
+//! Runs work(k) -> bytes for this rank's block of k = 0..count-1 (`jobs` threads), then hands
+//! every rank every k's bytes in k order through take(k, bytes): what follows sees the same
+//! data on every rank and for any number of ranks.
+template <class Work, class Take>
+void spread_for(std::size_t count, std::size_t jobs, Work&& work, Take&& take) {
+    const Shard block = rank_block();
+    const std::size_t first = block.begin(count);
+    std::vector<std::string> mine(block.end(count) - first);
+    parallel_for(mine.size(), jobs, [&](std::size_t i) { mine[i] = work(first + i); });
+    const MpiWorld& world = MpiWorld::get();
+    if (!world.parallel()) {
+        for (std::size_t i = 0; i < mine.size(); ++i) {
+            take(first + i, mine[i]);
+        }
+        return;
+    }
+    std::string packed;  // length-prefixed, in k order
+    for (const auto& bytes : mine) {
+        const std::uint64_t n = bytes.size();
+        packed.append(reinterpret_cast<const char*>(&n), sizeof n);
+        packed += bytes;
+    }
+    std::size_t k = 0;
+    for (const auto& text : world.all_gather(packed)) {
+        for (std::size_t at = 0; at < text.size();) {
+            std::uint64_t n = 0;
+            std::memcpy(&n, text.data() + at, sizeof n);
+            at += sizeof n;
+            take(k++, std::string_view(text).substr(at, n));
+            at += n;
+        }
+    }
+    if (k != count) {
+        fail(ErrorCode::invalid_input, "MPI ranks returned ", k, " of ", count, " episodes");
+    }
+}
+
+//! A byte image of one episode's PPO rollouts and its final J (doubles bit for bit), for
+//! spread_for.
+class RolloutBytes {
+public:
+    static std::string encode(const wonder::training::ElectionRollouts& r, double final_j) {
+        RolloutBytes b;
+        b.put(final_j);
+        b.put_vector(r.final_scores);
+        b.put_vector(r.min_connectivity);
+        b.put(r.negotiations.size());
+        for (const auto& negotiation : r.negotiations) {
+            b.put(negotiation.size());
+            for (const auto& step : negotiation) {
+                b.put(step.reward);
+                b.put(static_cast<std::size_t>(step.ended));
+                b.put_matrix(step.state);
+                b.put(step.samples.size());
+                for (const auto& sample : step.samples) {
+                    b.put_matrix(sample.features);
+                    b.put(static_cast<std::size_t>(sample.action));
+                    b.put(sample.old_log_prob);
+                    b.put(sample.advantage);
+                    b.put(sample.value_target);
+                    b.put_matrix(sample.state);
+                }
+            }
+        }
+        return std::move(b.bytes_);
+    }
+
+    static void decode(std::string_view bytes,
+                       wonder::training::ElectionRollouts& r,
+                       double& final_j) {
+        RolloutBytes b;
+        b.in_ = bytes;
+        final_j = b.get<double>();
+        b.get_vector(r.final_scores);
+        b.get_vector(r.min_connectivity);
+        r.negotiations.resize(b.get<std::size_t>());
+        for (auto& negotiation : r.negotiations) {
+            negotiation.resize(b.get<std::size_t>());
+            for (auto& step : negotiation) {
+                step.reward = b.get<double>();
+                step.ended = b.get<std::size_t>() != 0;
+                b.get_matrix(step.state);
+                step.samples.resize(b.get<std::size_t>());
+                for (auto& sample : step.samples) {
+                    b.get_matrix(sample.features);
+                    sample.action = static_cast<Eigen::Index>(b.get<std::size_t>());
+                    sample.old_log_prob = b.get<double>();
+                    sample.advantage = b.get<double>();
+                    sample.value_target = b.get<double>();
+                    b.get_matrix(sample.state);
+                }
+            }
+        }
+        if (b.at_ != bytes.size()) {
+            fail(ErrorCode::invalid_input, "rollout bytes: ", bytes.size() - b.at_,
+                 " bytes left over");
+        }
+    }
+
+private:
+    template <class T>
+    void put(T v) {
+        bytes_.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+    void put_vector(const std::vector<double>& v) {
+        put(v.size());
+        bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+    }
+    template <class M>
+    void put_matrix(const M& m) {
+        put(static_cast<std::size_t>(m.rows()));
+        put(static_cast<std::size_t>(m.cols()));
+        bytes_.append(reinterpret_cast<const char*>(m.data()),
+                      static_cast<std::size_t>(m.size()) * sizeof(double));
+    }
+    template <class T>
+    T get() {
+        T v{};
+        take(&v, sizeof v);
+        return v;
+    }
+    void take(void* to, std::size_t n) {
+        if (n > in_.size() - at_) {
+            fail(ErrorCode::invalid_input, "rollout bytes: cut short at byte ", at_);
+        }
+        std::memcpy(to, in_.data() + at_, n);
+        at_ += n;
+    }
+    void get_vector(std::vector<double>& v) {
+        v.resize(get<std::size_t>());
+        take(v.data(), v.size() * sizeof(double));
+    }
+    template <class M>
+    void get_matrix(M& m) {
+        const auto rows = get<std::size_t>();
+        const auto cols = get<std::size_t>();
+        if constexpr (M::ColsAtCompileTime == 1) {
+            if (cols != 1) {
+                fail(ErrorCode::invalid_input, "rollout bytes: a vector with ", cols, " columns");
+            }
+            m.resize(static_cast<Eigen::Index>(rows));
+        } else {
+            m.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+        }
+        take(m.data(), static_cast<std::size_t>(m.size()) * sizeof(double));
+    }
+
+    std::string bytes_;
+    std::string_view in_;
+    std::size_t at_ = 0;
+};
+
 //! The simulator configuration of one of the episodes run at once: one ray thread each when
 //! several share the cores.
 RadioEnvironmentParams episode_env_params(const TrainOptions& o) {
@@ -186,11 +369,17 @@ void generate_missing(const std::vector<Item>& items,
             todo.push_back(&item);
         }
     }
+    // Every rank has looked before any writes; each then labels its block of the missing files.
+    MpiWorld::get().barrier();
+    const Shard block = rank_block();
+    const std::size_t first = block.begin(todo.size());
+    const std::size_t mine = block.end(todo.size()) - first;
     const std::size_t jobs = job_count(o);
     std::size_t done = 0;
     std::mutex io;
-    parallel_for(todo.size(), jobs, [&](std::size_t k) {
-        const Item& item = *todo[k];
+    parallel_for(mine, jobs, [&](std::size_t k) {
+        const Item& item = *todo[first + k];
+        announce("labelling " + item.file.filename().string());
         SceneOptions so = o.scene;
         so.city_seed = item.scene_seed;
         const RadioEnvironmentParams params = episode_env_params(o);
@@ -199,10 +388,11 @@ void generate_missing(const std::vector<Item>& items,
             {item.split, item.scene_seed, item.episode_seed, fingerprint});
         wonder::training::save_samples(set, item.file);
         const std::lock_guard lock(io);
-        progress.show(++done, todo.size(),
+        progress.show(++done, mine,
                       "labelled " + item.split + " scene " + std::to_string(item.scene_seed) +
                           " seed " + std::to_string(item.episode_seed));
     });
+    MpiWorld::get().barrier();  // every file is there before any rank reads them
 }
 
 //! The static map of generated city `scene_seed` under the run's simulator configuration.
@@ -318,6 +508,9 @@ void write_world_curve(const WorldFit& fit,
                fmt("%.6g", q.score_mae) + "," + fmt("%.4f", q.spearman_pooled) + "," +
                fmt("%.4f", q.spearman_within) + "\n";
     }
+    if (!root_rank()) {
+        return;
+    }
     write_text(csv_path, csv);
     loss_figure(fit.curve, title).write_png(png_path);
 }
@@ -392,23 +585,32 @@ void train_election(const wonder::nn::JepaWorldModel& world,
         std::vector<double> final_scores(episodes, 0.0);
         std::size_t done = 0;
         std::mutex io;
-        parallel_for(episodes, jobs, [&](std::size_t e) {
-            const std::size_t k = (it * episodes + e) % scenes.size();
-            SceneOptions so = o.scene;
-            so.city_seed = scenes[k];
-            const RadioEnvironmentParams env_params = episode_env_params(o);
-            RadioEnvironment env(make_scene(so), env_params);
-            ElectionRolloutMethod method(world, actor, options, per_episode[e]);
-            const auto result = run_episode(
-                env, method, o.episode.config(wonder::derive_seed(o.seed, stream, it, e)),
-                "rollout");
-            final_scores[e] = result.final_state().metrics.score;
-            const std::lock_guard lock(io);
-            char tail[160];
-            std::snprintf(tail, sizeof tail, "stage %.0f PPO update %zu/%zu, rollout %zu/%zu",
-                          stage, it + 1, iterations, ++done, episodes);
-            progress.show(it * episodes + done, iterations * episodes, tail);
-        });
+        spread_for(
+            episodes, jobs,
+            [&](std::size_t e) {
+                const std::size_t k = (it * episodes + e) % scenes.size();
+                SceneOptions so = o.scene;
+                so.city_seed = scenes[k];
+                const RadioEnvironmentParams env_params = episode_env_params(o);
+                RadioEnvironment env(make_scene(so), env_params);
+                announce("stage " + fmt("%.0f", stage) + " PPO update " + std::to_string(it + 1) +
+                         " rollout " + std::to_string(e) + " on scene " +
+                         std::to_string(scenes[k]));
+                ElectionRollouts sink;
+                ElectionRolloutMethod method(world, actor, options, sink);
+                const auto result = run_episode(
+                    env, method, o.episode.config(wonder::derive_seed(o.seed, stream, it, e)),
+                    "rollout");
+                const std::lock_guard lock(io);
+                char tail[160];
+                std::snprintf(tail, sizeof tail, "stage %.0f PPO update %zu/%zu, rollout %zu/%zu",
+                              stage, it + 1, iterations, ++done, episodes);
+                progress.show(it * episodes + done, iterations * episodes, tail);
+                return RolloutBytes::encode(sink, result.final_state().metrics.score);
+            },
+            [&](std::size_t e, std::string_view bytes) {
+                RolloutBytes::decode(bytes, per_episode[e], final_scores[e]);
+            });
         ElectionRollouts rollouts;
         double final_j = 0.0;
         for (std::size_t e = 0; e < episodes; ++e) {
@@ -510,9 +712,13 @@ int cmd_train(const TrainOptions& o) {
         wonder::harness::simulator_fingerprint(o.episode.env_params(), o.scene.cell);
     const bool dr = o.variant == "dr";
     const std::string tag = dr ? "-dr" : "";
-    make_dir(o.out);
-    make_dir(fs::path(o.out) / "samples");
-    Progress progress(!o.quiet);
+    const bool root = root_rank();
+    if (root) {
+        make_dir(o.out);
+        make_dir(fs::path(o.out) / "samples");
+    }
+    MpiWorld::get().barrier();
+    Progress progress(!o.quiet && root);
     Json summary{{"variant", o.variant}, {"fingerprint", fingerprint}, {"seed", o.seed}};
 
     // ---- Stage 1 data: one labelling episode per (split, scene, seed), resumable ----------
@@ -552,6 +758,9 @@ int cmd_train(const TrainOptions& o) {
                        {"validation_samples", val.size()},
                        {"labelling_seconds", data_seconds},
                        {"feature_seconds", features_seconds}};
+    if (!o.export_dir.empty() && !root) {
+        return 0;
+    }
     if (!o.export_dir.empty()) {
         // Raw little-endian arrays for analysis outside wonder: f32 features (rows of
         // deployment_input_size), f32 labels (rows of 7, units of delta_unit), u32 group ids.
@@ -583,9 +792,13 @@ int cmd_train(const TrainOptions& o) {
                                    {"episode seeds", o.seeds},
                                    {"options", options_line(o)}};
     wonder::nn::JepaWorldModel world;
-    if (fs::exists(world_path)) {  // resume: stage 1 finished in an earlier run
+    const bool world_done = fs::exists(world_path);
+    MpiWorld::get().barrier();  // every rank has looked before rank 0 writes it
+    if (world_done) {           // resume: stage 1 finished in an earlier run
         world = *resumed_bundle(world_path, meta, false).world;
-        std::printf("stage 1: reusing %s\n", world_path.string().c_str());
+        if (root) {
+            std::printf("stage 1: reusing %s\n", world_path.string().c_str());
+        }
     } else {
         wonder::nn::JepaShape shape;
         shape.feature_dim = wonder::onboard::deployment_input_size;
@@ -602,7 +815,9 @@ int cmd_train(const TrainOptions& o) {
         auto m = meta;
         m["stage"] = "1";
         m["epoch"] = std::to_string(fit.best_epoch + 1);
-        wonder::harness::save_bundle(world_path, world, nullptr, m);
+        if (root) {
+            wonder::harness::save_bundle(world_path, world, nullptr, m);
+        }
         summary["stage1"] = {{"best_epoch", fit.best_epoch + 1},
                              {"seconds", fit.seconds},
                              {"validation", quality_json(fit.quality[fit.best_epoch])}};
@@ -612,6 +827,9 @@ int cmd_train(const TrainOptions& o) {
     summary["stage1_validation"] =
         quality_json(world_model_quality(world, val, all_groups(val), weights));
     if (ppo_updates == 0) {
+        if (!root) {
+            return 0;
+        }
         write_text(fs::path(o.out) / ("summary" + tag + ".json"), summary.dump(2) + "\n");
         std::printf("wrote %s (stage 1 only)\n", world_path.string().c_str());
         return 0;
@@ -626,16 +844,22 @@ int cmd_train(const TrainOptions& o) {
     Json ppo_log = Json::array();
     const double stage2_start = progress.seconds();
     const fs::path stage2_path = fs::path(o.out) / (dr ? "wonder-dr.wnn" : "wonder-stage2.wnn");
-    if (fs::exists(stage2_path)) {  // resume: stage 2 finished in an earlier run
+    const bool stage2_done = fs::exists(stage2_path);
+    MpiWorld::get().barrier();  // every rank has looked before rank 0 writes it
+    if (stage2_done) {          // resume: stage 2 finished in an earlier run
         actor = *resumed_bundle(stage2_path, meta, true).election;
-        std::printf("stage 2: reusing %s\n", stage2_path.string().c_str());
+        if (root) {
+            std::printf("stage 2: reusing %s\n", stage2_path.string().c_str());
+        }
     } else {
         train_election(world, actor, optimiser, train_scenes, o, ppo_updates, ppo_episodes, 22, 2.0,
                        ppo_curve, ppo_log, progress);
         auto m = meta;
         m["stage"] = "2";
         m["ppo updates"] = std::to_string(ppo_updates);
-        wonder::harness::save_bundle(stage2_path, world, &actor, m);
+        if (root) {
+            wonder::harness::save_bundle(stage2_path, world, &actor, m);
+        }
     }
     summary["stage2_seconds"] = progress.seconds() - stage2_start;
 
@@ -657,7 +881,14 @@ int cmd_train(const TrainOptions& o) {
         };
         std::size_t labelled = 0;
         std::mutex io;
-        parallel_for(fresh_episodes, job_count(o), [&](std::size_t e) {
+        // This rank's block of the episodes; the files are there for every rank after the
+        // barrier below.
+        const Shard block = rank_block();
+        const std::size_t first = block.begin(fresh_episodes);
+        MpiWorld::get().barrier();  // every rank has looked before any writes
+        parallel_for(block.end(fresh_episodes) - first, job_count(o), [&](std::size_t i) {
+            const std::size_t e = first + i;
+            announce("stage 3 fresh labels " + file_of(e).filename().string());
             if (fs::exists(file_of(e))) {
                 return;
             }
@@ -669,11 +900,12 @@ int cmd_train(const TrainOptions& o) {
                 options, world, wonder::nn::LearnedElection{&actor, false},
                 {"train", scene_of(e), wonder::derive_seed(o.seed, 31, a, e), fingerprint},
                 "wonder");
-            save_samples(set, file_of(e));
+            save_samples(set, file_of(e));  // by the one rank that owns episode e
             const std::lock_guard lock(io);
-            progress.show(++labelled, fresh_episodes,
+            progress.show(++labelled, block.end(fresh_episodes) - first,
                           "stage 3 alternation " + std::to_string(a + 1) + ": fresh labels");
         });
+        MpiWorld::get().barrier();
         for (std::size_t e = 0; e < fresh_episodes; ++e) {  // in episode order
             const SampleSet set = load_samples(file_of(e));
             append_situations(*static_map_for(o, scene_of(e)), set, train);
@@ -699,6 +931,9 @@ int cmd_train(const TrainOptions& o) {
                          {"seconds", progress.seconds() - stage3_start},
                          {"log", alternation_log}};
     summary["ppo"] = ppo_log;
+    if (!root) {
+        return 0;
+    }
     std::string csv = "update,stage,mean_return,final_J,end_share,policy_loss,value_loss\n";
     for (const auto& r : ppo_log) {
         csv += std::to_string(r["update"].get<std::size_t>()) + "," +
