@@ -29,6 +29,29 @@ enum class Fallback {
     return "?";
 }
 
+//! What evidence the home of an elected proposal needs before it commits (agent.hpp).
+enum class CommitRule {
+    //! The paper's rule on a reliable channel: commit when every vote heard is for the proposal;
+    //! a subgraph that ends or abstains sends nothing. Cheapest, but a lost vote reads as
+    //! consent, so over lossy links two commits can land within K_dep hops.
+    silent_consent,
+    //! For lossy links: every agent sends a ballot (its election, End or abstain, tagged with its
+    //! id), and only the owner of the proposal commits, once it holds a ballot from every agent
+    //! within K_dep subgraph hops and none is for another proposal. Same plans as silent_consent
+    //! on a reliable channel; costs two extra slots a round and ballots instead of votes.
+    every_ballot,
+};
+
+[[nodiscard]] constexpr const char* to_string(CommitRule rule) noexcept {
+    switch (rule) {
+        case CommitRule::silent_consent:
+            return "silent_consent";
+        case CommitRule::every_ballot:
+            return "every_ballot";
+    }
+    return "?";
+}
+
 //! Parameters of one negotiation (`tab:training_params`). Defaults are the paper's.
 struct NegotiationParams {
     std::size_t k_c = 3;     ///< proposals kept by every Top-K reduction (K_c >= 1)
@@ -36,6 +59,7 @@ struct NegotiationParams {
     std::size_t rounds = 3;  ///< round limit R (R = 0 runs no round: only the fallback)
     Fallback fallback = Fallback::best_local;
     std::uint64_t seed = 0;  ///< shared seed from which stochastic policies draw, per round
+    CommitRule commit_rule = CommitRule::silent_consent;
 
     //! Throws wonder::Error naming the first parameter out of range.
     void validate() const {

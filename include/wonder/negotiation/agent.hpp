@@ -22,6 +22,33 @@
 //!
 //! A subgraph that elects End stops proposing for the rest of the negotiation but keeps relaying.
 //! A subgraph whose pool is empty abstains that round without ending.
+//!
+//! **Faulty links.** A message may be lost, late, duplicated or reordered. Every message carries
+//! its kind and round, so an agent drops one that belongs to another round or slot kind (counted
+//! in ViewGaps::stale_messages) instead of taking it as current; duplicates vanish in the
+//! de-duplicating reductions. Late messages of the same round and kind are still true facts of
+//! that round (a pool, a vote, a commit from within range) and are used. What an agent can tell
+//! it missed goes into its ViewGaps. Under CommitRule::silent_consent a lost vote reads as
+//! consent, so lossy links can produce commits closer than K_dep hops, or a commit announced by a
+//! home peer that the owner never made. CommitRule::every_ballot closes both holes at the price of
+//! liveness: every agent sends a ballot (its election, End or abstain) in an extra slot to its
+//! subgraph before the vote hops, and the *owner alone* commits its proposal p when it holds a
+//! ballot from every agent within K_dep subgraph hops and none is for another proposal. If q (home
+//! B) commits too in that round, its owner held the ballot of p's owner, which is p, so q = p:
+//! two commits of one round stay more than K_dep hops apart whatever is lost. The owner announces
+//! its commit to its subgraph in an extra slot before the announcement hops, so no agent's
+//! context names a commit its owner did not make. A missing ballot blocks every commit whose
+//! owner lacks it: safety over liveness.
+//!
+//! **Drop-out and join.** An agent that stops transmitting mid-negotiation (its radio dies) is, to
+//! the others, a run of lost messages: under every_ballot no agent within K_dep subgraph hops of
+//! it commits for the rest of that negotiation (their plan entries come from the fallback),
+//! while commits farther away go on; the silent agent may still commit by itself, unannounced.
+//! Under silent_consent it is simply absent from the votes. An agent that joins does so between
+//! negotiations: the next negotiation's Environment lists it and the driver prepares one more
+//! agent; nothing is carried from one negotiation to the next, so it takes part from round 1 like
+//! any other. An agent unknown to the Environment cannot join mid-negotiation (the Transport
+//! rejects its packets).
 #ifndef WONDER_NEGOTIATION_AGENT_HPP
 #define WONDER_NEGOTIATION_AGENT_HPP
 
@@ -57,7 +84,15 @@ enum class Phase : std::uint8_t {
     vote_intra,
     announce_cross,
     announce_intra,
+    vote_own,      ///< CommitRule::every_ballot: each agent's own ballot to its subgraph
+    announce_own,  ///< CommitRule::every_ballot: an owner's commit to its subgraph
 };
+
+//! Slots one round takes: the bound a negotiation of R rounds stays within is R times this.
+[[nodiscard]] constexpr std::size_t slots_per_round(const NegotiationParams& params) noexcept {
+    const std::size_t extra = params.commit_rule == CommitRule::every_ballot ? 2 : 0;
+    return 1 + 6 * params.k_dep + extra;
+}
 
 //! The message kind each phase carries.
 [[nodiscard]] constexpr MessageKind message_kind(Phase phase) noexcept {
@@ -70,9 +105,11 @@ enum class Phase : std::uint8_t {
             return MessageKind::forward;
         case Phase::vote_cross:
         case Phase::vote_intra:
+        case Phase::vote_own:
             return MessageKind::vote;
         case Phase::announce_cross:
         case Phase::announce_intra:
+        case Phase::announce_own:
             return MessageKind::announce;
     }
     return MessageKind::local;
@@ -118,6 +155,11 @@ public:
         own_commit_.reset();
         context_.clear();
         scored_context_size_ = no_scores;
+        if (params.commit_rule == CommitRule::every_ballot) {
+            agents_in_range(partition, params.k_dep);
+        } else {
+            range_.clear();
+        }
     }
 
     [[nodiscard]] AgentId id() const noexcept { return local_.agent; }
@@ -141,6 +183,13 @@ public:
         round_commits_.clear();
         commit_stash_.clear();
         committed_this_round_ = false;
+        ballots_.clear();
+        ballot_stash_.clear();
+        gaps_.clear();
+    }
+
+    [[nodiscard]] bool ballots() const noexcept {
+        return params_.commit_rule == CommitRule::every_ballot;
     }
 
     //! Writes this slot's transmission, if the agent has one.
@@ -169,10 +218,20 @@ public:
                 }
                 return proposals_to(local_.subgraph_peers, phase, forward_);
             }
+            case Phase::vote_own:
+                return ballots_to(local_.subgraph_peers, phase, ballots_);
             case Phase::vote_cross:
+                if (ballots()) {
+                    return ballots_to(local_.other_subgraph_neighbours, phase, ballots_);
+                }
                 return votes_to(local_.other_subgraph_neighbours, phase, votes_heard_);
             case Phase::vote_intra:
+                if (ballots()) {
+                    return ballots_to(local_.subgraph_peers, phase, new_ballots());
+                }
                 return votes_to(local_.subgraph_peers, phase, new_votes());
+            case Phase::announce_own:
+                return commits_to(local_.subgraph_peers, phase, round_commits_);
             case Phase::announce_cross:
                 return commits_to(local_.other_subgraph_neighbours, phase, round_commits_);
             case Phase::announce_intra:
@@ -186,8 +245,10 @@ public:
     void receive(Phase phase, const Inbox& inbox) {
         switch (phase) {
             case Phase::local:
-                decode_proposals_into(inbox, phase, pool_);
+                senders_.clear();
+                decode_proposals_into(inbox, phase, pool_, &senders_);
                 pool_.keep_top_k(params_.k_c);
+                note_silent_peers();
                 break;
             case Phase::relay_cross:
                 decode_proposals_into(inbox, phase, stash_);
@@ -198,14 +259,33 @@ public:
                 decode_proposals_into(inbox, phase, pool_);
                 pool_.keep_top_k(params_.k_c);
                 break;
+            case Phase::vote_own:
+                decode_ballots_into(inbox, phase, ballots_);
+                sort_unique_ballots(ballots_);
+                break;
             case Phase::vote_cross:
+                if (ballots()) {
+                    decode_ballots_into(inbox, phase, ballot_stash_);
+                    break;
+                }
                 decode_votes_into(inbox, phase, vote_stash_);
                 break;
             case Phase::vote_intra:
+                if (ballots()) {
+                    ballots_.insert(ballots_.end(), ballot_stash_.begin(), ballot_stash_.end());
+                    ballot_stash_.clear();
+                    decode_ballots_into(inbox, phase, ballots_);
+                    sort_unique_ballots(ballots_);
+                    break;
+                }
                 votes_heard_.insert(votes_heard_.end(), vote_stash_.begin(), vote_stash_.end());
                 vote_stash_.clear();
                 decode_votes_into(inbox, phase, votes_heard_);
                 sort_unique(votes_heard_);
+                break;
+            case Phase::announce_own:
+                decode_commits_into(inbox, phase, round_commits_);
+                sort_unique_commits(round_commits_);
                 break;
             case Phase::announce_cross:
                 decode_commits_into(inbox, phase, commit_stash_);
@@ -225,6 +305,15 @@ public:
 
     //! Elects on the subgraph's pool (all members hold the same pool, so all agree).
     void elect() {
+        elect_on_pool();
+        if (ballots()) {
+            ballots_.clear();
+            ballots_.push_back({local_.agent, vote_});
+        }
+    }
+
+private:
+    void elect_on_pool() {
         votes_heard_.clear();
         if (ended_) {
             vote_ = {VoteKind::abstain, {}};
@@ -252,9 +341,14 @@ public:
         votes_heard_.push_back(elected_.key());
     }
 
+public:
     //! Applies the commit rule once the votes of K_dep hops have arrived.
     void decide() {
         round_commits_.clear();
+        if (ballots()) {
+            decide_on_ballots();
+            return;
+        }
         if (vote_.kind != VoteKind::proposal) {
             return;
         }
@@ -265,6 +359,9 @@ public:
         const bool unanimous = votes_heard_.size() == 1 && votes_heard_.front() == vote_.key;
         if (!home || !unanimous) {
             return;
+        }
+        if (owner == local_.agent && own_commit_) {
+            return;  // cannot happen once stale packets are dropped; never commit twice
         }
         Commit<Trajectory> commit{elected_.agent, elected_.candidate, elected_.trajectory, round_,
                                   elected_.score};
@@ -332,8 +429,83 @@ public:
         return own_commit_;
     }
     [[nodiscard]] bool committed_this_round() const noexcept { return committed_this_round_; }
+    //! What this round's view lacked, as far as this agent can tell.
+    [[nodiscard]] const ViewGaps& gaps() const noexcept { return gaps_; }
 
 private:
+    //! every_ballot: the owner commits its elected proposal once every agent in range has a
+    //! ballot here and none is for another proposal. Every agent notes the ballots it lacks.
+    void decide_on_ballots() {
+        bool conflict = false;
+        auto ballot = ballots_.begin();
+        for (const AgentId voter : range_) {
+            while (ballot != ballots_.end() && ballot->voter < voter) {
+                ++ballot;
+            }
+            if (ballot == ballots_.end() || ballot->voter != voter) {
+                gaps_.missing_ballots.push_back(voter);
+                continue;
+            }
+            // Two different ballots of one voter cannot both be true: treat them as conflict.
+            for (auto it = ballot; it != ballots_.end() && it->voter == voter; ++it) {
+                conflict = conflict || (it->vote.kind == VoteKind::proposal && it->vote != vote_);
+            }
+        }
+        const bool mine = vote_.kind == VoteKind::proposal && vote_.key.agent == local_.agent;
+        if (!mine || own_commit_ || conflict || !gaps_.missing_ballots.empty()) {
+            return;
+        }
+        own_commit_ = Commit<Trajectory>{elected_.agent, elected_.candidate, elected_.trajectory,
+                                         round_, elected_.score};
+        committed_this_round_ = true;
+        round_commits_.push_back(*own_commit_);
+    }
+
+    //! Every agent of the subgraphs within `k_dep` hops of this agent's, sorted: the voters
+    //! whose ballots an owner needs. Agents know the partition (every agent computes it from
+    //! the A2A graph, partition.hpp), so this needs nothing from the others.
+    void agents_in_range(const Partition& partition, std::size_t k_dep) {
+        const Graph& subgraphs = partition.subgraph_graph();
+        hops_.assign(partition.subgraph_count(), no_hops);
+        frontier_.clear();
+        frontier_.push_back(local_.subgraph.value());
+        hops_[local_.subgraph.index()] = 0;
+        for (std::size_t i = 0; i < frontier_.size(); ++i) {
+            const std::uint32_t s = frontier_[i];
+            if (hops_[s] == k_dep) {
+                continue;
+            }
+            for (const std::uint32_t t : subgraphs.neighbours(s)) {
+                if (hops_[t] == no_hops) {
+                    hops_[t] = hops_[s] + 1;
+                    frontier_.push_back(t);
+                }
+            }
+        }
+        range_.clear();
+        for (const std::uint32_t s : frontier_) {
+            const auto members = partition.members(SubgraphId{s});
+            range_.insert(range_.end(), members.begin(), members.end());
+        }
+        std::sort(range_.begin(), range_.end());
+    }
+
+    //! Peers expected in the local slot (not committed as far as this agent knows, subgraph not
+    //! ended) that were not heard.
+    void note_silent_peers() {
+        if (ended_) {
+            return;
+        }
+        std::sort(senders_.begin(), senders_.end());
+        for (const AgentId peer : local_.subgraph_peers) {
+            const bool committed = std::any_of(context_.begin(), context_.end(),
+                                               [peer](const auto& c) { return c.agent == peer; });
+            if (!committed && !std::binary_search(senders_.begin(), senders_.end(), peer)) {
+                gaps_.silent_peers.push_back(peer);
+            }
+        }
+    }
+
     void score_candidates() {
         const std::size_t count = local_.candidates.size();
         const std::size_t dim = codec_->latent_dim();
@@ -407,22 +579,45 @@ private:
         return OutgoingMessage{message_kind(phase), to, writer_.bytes(), writer_.bit_count(), 0, 0};
     }
 
-    MessageHeader open(BitReader& reader, Phase phase) const {
+    std::optional<OutgoingMessage> ballots_to(std::span<const AgentId> to,
+                                              Phase phase,
+                                              const std::vector<Ballot>& items) {
+        if (to.empty() || items.empty()) {
+            return std::nullopt;
+        }
+        codec_->write_header(writer_, message_kind(phase), round_, items.size());
+        for (const Ballot& ballot : items) {
+            codec_->write_ballot(writer_, ballot);
+        }
+        return OutgoingMessage{message_kind(phase), to, writer_.bytes(), writer_.bit_count(), 0, 0};
+    }
+
+    //! Reads a header; a message of another round or kind is late or misplaced (a faulty link):
+    //! it is counted and skipped, never taken as current.
+    std::optional<MessageHeader> open(BitReader& reader, Phase phase) {
         const MessageHeader header = codec_->read_header(reader);
         if (header.kind != message_kind(phase) || header.round != round_) {
-            detail::fail(ErrorCode::protocol_error, "agent ", local_.agent, " expected a ",
-                         to_string(message_kind(phase)), " message of round ", round_, ", got ",
-                         to_string(header.kind), " of round ", header.round);
+            ++gaps_.stale_messages;
+            return std::nullopt;
         }
         return header;
     }
 
     template <class Inbox>
-    void decode_proposals_into(const Inbox& inbox, Phase phase, ProposalBuffer<Trajectory>& out) {
+    void decode_proposals_into(const Inbox& inbox,
+                               Phase phase,
+                               ProposalBuffer<Trajectory>& out,
+                               std::vector<AgentId>* senders = nullptr) {
         for (const ReceivedMessage& message : inbox) {
             BitReader reader(message.bytes, message.bits);
-            const MessageHeader header = open(reader, phase);
-            for (std::size_t i = 0; i < header.count; ++i) {
+            const auto header = open(reader, phase);
+            if (!header) {
+                continue;
+            }
+            if (senders != nullptr) {
+                senders->push_back(message.from);
+            }
+            for (std::size_t i = 0; i < header->count; ++i) {
                 Proposal<Trajectory>& proposal = out.append();
                 codec_->read_proposal(reader, proposal);
                 if (std::isnan(proposal.score)) {
@@ -437,8 +632,11 @@ private:
     void decode_votes_into(const Inbox& inbox, Phase phase, std::vector<ProposalKey>& out) {
         for (const ReceivedMessage& message : inbox) {
             BitReader reader(message.bytes, message.bits);
-            const MessageHeader header = open(reader, phase);
-            for (std::size_t i = 0; i < header.count; ++i) {
+            const auto header = open(reader, phase);
+            if (!header) {
+                continue;
+            }
+            for (std::size_t i = 0; i < header->count; ++i) {
                 out.push_back(codec_->read_vote(reader));
             }
         }
@@ -450,14 +648,58 @@ private:
                              std::vector<Commit<Trajectory>>& out) {
         for (const ReceivedMessage& message : inbox) {
             BitReader reader(message.bytes, message.bits);
-            const MessageHeader header = open(reader, phase);
-            for (std::size_t i = 0; i < header.count; ++i) {
+            const auto header = open(reader, phase);
+            if (!header) {
+                continue;
+            }
+            for (std::size_t i = 0; i < header->count; ++i) {
                 Commit<Trajectory> commit;
                 codec_->read_announcement(reader, commit);
                 commit.round = round_;
                 out.push_back(std::move(commit));
             }
         }
+    }
+
+    template <class Inbox>
+    void decode_ballots_into(const Inbox& inbox, Phase phase, std::vector<Ballot>& out) {
+        for (const ReceivedMessage& message : inbox) {
+            BitReader reader(message.bytes, message.bits);
+            const auto header = open(reader, phase);
+            if (!header) {
+                continue;
+            }
+            for (std::size_t i = 0; i < header->count; ++i) {
+                out.push_back(codec_->read_ballot(reader));
+            }
+        }
+    }
+
+    static bool ballot_less(const Ballot& a, const Ballot& b) {
+        if (a.voter != b.voter) {
+            return a.voter < b.voter;
+        }
+        if (a.vote.kind != b.vote.kind) {
+            return a.vote.kind < b.vote.kind;
+        }
+        return a.vote.key < b.vote.key;
+    }
+
+    static void sort_unique_ballots(std::vector<Ballot>& ballots) {
+        std::sort(ballots.begin(), ballots.end(), ballot_less);
+        ballots.erase(std::unique(ballots.begin(), ballots.end()), ballots.end());
+    }
+
+    //! Ballots heard across the border this hop that the subgraph has not heard yet.
+    std::vector<Ballot>& new_ballots() {
+        ballot_forward_.clear();
+        sort_unique_ballots(ballot_stash_);
+        for (const Ballot& ballot : ballot_stash_) {
+            if (!std::binary_search(ballots_.begin(), ballots_.end(), ballot, ballot_less)) {
+                ballot_forward_.push_back(ballot);
+            }
+        }
+        return ballot_forward_;
     }
 
     static void sort_unique(std::vector<ProposalKey>& keys) {
@@ -528,6 +770,15 @@ private:
     std::vector<Commit<Trajectory>> round_commits_;
     std::vector<Commit<Trajectory>> commit_stash_;
     std::vector<Commit<Trajectory>> commit_forward_;
+    std::vector<Ballot> ballots_;  ///< sorted by voter
+    std::vector<Ballot> ballot_stash_;
+    std::vector<Ballot> ballot_forward_;
+    std::vector<AgentId> range_;  ///< every_ballot: voters an owner needs, sorted
+    std::vector<AgentId> senders_;
+    ViewGaps gaps_;
+    static constexpr std::size_t no_hops = static_cast<std::size_t>(-1);
+    std::vector<std::size_t> hops_;
+    std::vector<std::uint32_t> frontier_;
 
     static constexpr std::size_t no_scores = static_cast<std::size_t>(-1);
     CandidateScores scores_;

@@ -6,6 +6,8 @@
 //! - proposal (`eq:proposal_packet`): agent id (32), candidate index (32), score (binary32),
 //!   latent (latent_dim × binary32), trajectory (its TrajectoryCodec);
 //! - vote: agent id (32), candidate index (32);
+//! - ballot (CommitRule::every_ballot): voter id (32), vote kind (8), agent id (32), candidate
+//!   index (32) = 104 bits; the key fields are zero unless the kind is `proposal`;
 //! - announcement: agent id (32), candidate index (32), score (binary32), trajectory.
 //! Ids are sent at full width so the format does not depend on the swarm size.
 #ifndef WONDER_NEGOTIATION_CODEC_HPP
@@ -31,12 +33,20 @@ struct MessageHeader {
     std::size_t count = 0;
 };
 
+//! One agent's election of one round, as CommitRule::every_ballot floods it.
+struct Ballot {
+    AgentId voter;
+    SubgraphVote vote;
+    friend bool operator==(const Ballot&, const Ballot&) = default;
+};
+
 //! Encoder/decoder of the protocol's messages for trajectories of type T.
 template <EncodableTrajectory T>
 class PacketCodec {
 public:
     static constexpr std::size_t header_bits = 40;
     static constexpr std::size_t vote_bits = 64;
+    static constexpr std::size_t ballot_bits = 104;
 
     explicit PacketCodec(std::size_t latent_dim) : latent_dim_(latent_dim) {}
 
@@ -102,6 +112,29 @@ public:
         key.agent = AgentId{static_cast<AgentId::rep_type>(reader.read(32))};
         key.candidate = CandidateIndex{static_cast<CandidateIndex::rep_type>(reader.read(32))};
         return key;
+    }
+
+    void write_ballot(BitWriter& writer, const Ballot& ballot) const {
+        writer.write(ballot.voter.value(), 32);
+        writer.write(static_cast<std::uint64_t>(ballot.vote.kind), 8);
+        const bool has_key = ballot.vote.kind == VoteKind::proposal;
+        writer.write(has_key ? ballot.vote.key.agent.value() : 0U, 32);
+        writer.write(has_key ? ballot.vote.key.candidate.value() : 0U, 32);
+    }
+
+    [[nodiscard]] Ballot read_ballot(BitReader& reader) const {
+        Ballot ballot;
+        ballot.voter = AgentId{static_cast<AgentId::rep_type>(reader.read(32))};
+        const auto kind = reader.read(8);
+        if (kind > static_cast<std::uint64_t>(VoteKind::abstain)) {
+            detail::fail(ErrorCode::protocol_error, "unknown ballot kind ", kind, " from agent ",
+                         ballot.voter);
+        }
+        ballot.vote.kind = static_cast<VoteKind>(kind);
+        ballot.vote.key.agent = AgentId{static_cast<AgentId::rep_type>(reader.read(32))};
+        ballot.vote.key.candidate =
+            CandidateIndex{static_cast<CandidateIndex::rep_type>(reader.read(32))};
+        return ballot;
     }
 
     void write_announcement(BitWriter& writer, const Commit<T>& commit) const {

@@ -129,6 +129,30 @@ struct Traffic {
     friend bool operator==(const Traffic&, const Traffic&) = default;
 };
 
+//! What one agent's view of one round lacked, as far as the agent itself can tell. Over a
+//! reliable channel every list is empty and the count zero (but see silent_peers).
+struct ViewGaps {
+    //! Subgraph peers that this agent expected to send their local Top-K (not committed as far
+    //! as it knows, its subgraph not ended) and did not hear. A peer without any feasible or
+    //! admissible candidate is silent by right and shows here too.
+    std::vector<AgentId> silent_peers;
+    //! CommitRule::every_ballot only: agents within K_dep subgraph hops whose ballot did not
+    //! arrive, so nothing this agent owns could commit this round.
+    std::vector<AgentId> missing_ballots;
+    //! Well-formed messages of another round or another slot's kind (late deliveries), dropped.
+    std::size_t stale_messages = 0;
+
+    [[nodiscard]] bool complete() const noexcept {
+        return silent_peers.empty() && missing_ballots.empty() && stale_messages == 0;
+    }
+    void clear() noexcept {
+        silent_peers.clear();
+        missing_ballots.clear();
+        stale_messages = 0;
+    }
+    friend bool operator==(const ViewGaps&, const ViewGaps&) = default;
+};
+
 //! Everything observable about one round, for Observers, tests and experiments.
 template <class Trajectory>
 struct RoundRecord {
@@ -145,6 +169,10 @@ struct RoundRecord {
     std::vector<Commit<Trajectory>> commits;
     //! What the round sent (zero for the centralised reference).
     Traffic traffic;
+    //! What each agent's view lacked, by agent (empty for the centralised reference). Under
+    //! link faults the members of a subgraph may disagree; `pools`, `views` and `votes` are then
+    //! those of the subgraph's lowest-id member.
+    std::vector<ViewGaps> gaps;
 };
 
 //! The outcome of one negotiation: the joint plan and how it came about.
@@ -156,6 +184,11 @@ struct NegotiationResult {
     std::size_t rounds_run = 0;
     NegotiationStatus status = NegotiationStatus::round_limit;
     Traffic traffic;  ///< zero for the centralised reference
+    //! By agent: rounds in which its view lacked something it could tell (ViewGaps not
+    //! complete); all zero over a reliable channel where every agent has a candidate.
+    std::vector<std::uint32_t> incomplete_rounds;
+    //! Late or misplaced messages the agents dropped, in total.
+    std::size_t stale_messages = 0;
 };
 
 }  // namespace wonder

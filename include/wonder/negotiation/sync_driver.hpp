@@ -5,8 +5,10 @@
 //! passes each transmission to the Transport and each inbox back. It never reads an agent's
 //! messages and never gives an agent anything but its own LocalKnowledge. The only global fact
 //! it uses is whether any agent will still propose, to skip rounds in which nothing would be
-//! sent (an idle round changes no state). A driver keeps its agents and buffers between runs,
-//! so repeated negotiations (one per synchronisation step) allocate nothing once warm.
+//! sent (an idle round changes no state). A round is always slots_per_round(params) slots, so a
+//! negotiation ends within R times that whatever the links do. A driver keeps its agents and
+//! buffers between runs, so repeated negotiations (one per synchronisation step) allocate nothing
+//! once warm.
 #ifndef WONDER_NEGOTIATION_SYNC_DRIVER_HPP
 #define WONDER_NEGOTIATION_SYNC_DRIVER_HPP
 
@@ -56,6 +58,8 @@ public:
         result.commits.clear();
         result.traffic = Traffic{};
         result.rounds_run = 0;
+        result.incomplete_rounds.assign(agents_.size(), 0);
+        result.stale_messages = 0;
         for (std::uint32_t round = 1; round <= params.rounds; ++round) {
             const bool anyone_proposing = std::any_of(agents_.begin(), agents_.end(),
                                                       [](const Agent& a) { return a.proposing(); });
@@ -117,12 +121,19 @@ private:
         for (Agent& agent : agents_) {
             agent.elect();
         }
+        const bool ballots = params.commit_rule == CommitRule::every_ballot;
+        if (ballots) {
+            slot(transport, Phase::vote_own);
+        }
         for (std::size_t hop = 0; hop < params.k_dep; ++hop) {
             slot(transport, Phase::vote_cross);
             slot(transport, Phase::vote_intra);
         }
         for (Agent& agent : agents_) {
             agent.decide();
+        }
+        if (ballots) {
+            slot(transport, Phase::announce_own);
         }
         for (std::size_t hop = 0; hop < params.k_dep; ++hop) {
             slot(transport, Phase::announce_cross);
@@ -132,6 +143,13 @@ private:
         for (Agent& agent : agents_) {
             if (agent.committed_this_round()) {
                 result.commits.push_back(*agent.own_commit());
+            }
+        }
+        for (const Agent& agent : agents_) {
+            const ViewGaps& gaps = agent.gaps();
+            result.stale_messages += gaps.stale_messages;
+            if (!gaps.complete()) {
+                result.incomplete_rounds[agent.id().index()] += 1;
             }
         }
         if constexpr (recording<Obs>) {
@@ -156,6 +174,7 @@ private:
         for (const Agent& agent : agents_) {
             const auto local = agent.local_proposals();
             record.local.emplace_back(local.begin(), local.end());
+            record.gaps.push_back(agent.gaps());
         }
         const std::size_t subgraphs = partition.subgraph_count();
         record.pools.resize(subgraphs);
@@ -166,13 +185,8 @@ private:
             const Agent& first = agents_[members.front().index()];
             record.pools[s].assign(first.reduced_pool().begin(), first.reduced_pool().end());
             record.views[s].assign(first.pool().begin(), first.pool().end());
+            // Over faulty links members may disagree (tests check agreement over reliable ones).
             record.votes[s] = first.vote();
-            for (const AgentId member : members) {
-                const Agent& other = agents_[member.index()];
-                WONDER_ASSERT(
-                    std::ranges::equal(other.pool(), first.pool()) && other.vote() == first.vote(),
-                    "members of one subgraph disagree on its pool or vote");
-            }
         }
         return record;
     }
