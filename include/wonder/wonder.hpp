@@ -29,6 +29,8 @@
 #include <wonder/error.hpp>
 #include <wonder/negotiation/agent.hpp>
 #include <wonder/negotiation/codec.hpp>
+#include <wonder/negotiation/commit_safety.hpp>
+#include <wonder/negotiation/faulty_transport.hpp>
 #include <wonder/negotiation/local_view.hpp>
 #include <wonder/negotiation/memory_transport.hpp>
 #include <wonder/negotiation/negotiate.hpp>
