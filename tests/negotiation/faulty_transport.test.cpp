@@ -341,14 +341,17 @@ TEST_CASE("a lossy link shows in the gaps of the agent behind it") {
     }
     CHECK(result.incomplete_rounds[0] == seen.rounds.size());
     CHECK(result.incomplete_rounds[1] == 0);
-    // Agent 1 hears 0's ballot; if the pair elected 1's proposal, 1 lacks nothing and commits;
-    // agent 0 can never commit, since 1's ballot never reaches it.
+    // Agent 0 elects on its own proposals only; agent 1 holds 0's ballot, so it commits only what
+    // 0 elected, which is never its own: every commit is agent 0's, made when 0 comes first in
+    // the round's ballot order (it then needs no ballot from 1).
     for (const auto& commit : result.commits) {
-        CHECK(commit.agent == AgentId{1});
+        CHECK(commit.agent == AgentId{0});
+        CHECK(ballot_priority(params.seed, commit.round, AgentId{0}) <
+              ballot_priority(params.seed, commit.round, AgentId{1}));
     }
 }
 
-TEST_CASE("drop-out: a silent agent blocks commits within K_dep hops, not beyond") {
+TEST_CASE("drop-out: a silent agent blocks the commits that need its ballot, not others") {
     // Chains are long in subgraph hops, so commits far from the silent agent can go on.
     std::size_t far_commits = 0;
     for (std::uint64_t index = 0; index < 60; ++index) {
@@ -377,9 +380,13 @@ TEST_CASE("drop-out: a silent agent blocks commits within K_dep hops, not beyond
             if ((commit.round - 1) * per_round < from_slot || commit.agent == silent) {
                 continue;
             }
+            // Within range only an owner before the silent agent in the round's ballot order
+            // (which needs no ballot from it) can commit.
             const std::size_t d = hops[run.partition.subgraph_of(commit.agent).index()];
-            CHECK((d == no_path || d > params.k_dep));
-            ++far_commits;
+            const bool before = ballot_priority(params.seed, commit.round, commit.agent) <
+                                ballot_priority(params.seed, commit.round, silent);
+            CHECK((d == no_path || d > params.k_dep || before));
+            far_commits += d == no_path || d > params.k_dep ? 1 : 0;
         }
         // Everyone within range knows what it lacks: the silent agent's ballot.
         for (const auto& round : run.observer.rounds) {

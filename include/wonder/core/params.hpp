@@ -36,8 +36,9 @@ enum class CommitRule {
     //! consent, so over lossy links two commits can land within K_dep hops.
     silent_consent,
     //! For lossy links: every agent sends a ballot (its election, End or abstain, tagged with its
-    //! id), and only the owner of the proposal commits, once it holds a ballot from every agent
-    //! within K_dep subgraph hops and none is for another proposal. Same plans as silent_consent
+    //! id), and only the owner of the proposal commits, once it holds the ballot of every agent
+    //! within K_dep subgraph hops that precedes it in the round's order (agent.hpp) and no ballot
+    //! it holds is for another proposal. Same plans as silent_consent
     //! on a reliable channel; costs two extra slots a round and ballots instead of votes.
     every_ballot,
 };

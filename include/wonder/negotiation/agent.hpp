@@ -33,17 +33,20 @@
 //! home peer that the owner never made. CommitRule::every_ballot closes both holes at the price of
 //! liveness: every agent sends a ballot (its election, End or abstain) in an extra slot to its
 //! subgraph before the vote hops, and the *owner alone* commits its proposal p when it holds a
-//! ballot from every agent within K_dep subgraph hops and none is for another proposal. If q (home
-//! B) commits too in that round, its owner held the ballot of p's owner, which is p, so q = p:
-//! two commits of one round stay more than K_dep hops apart whatever is lost. The owner announces
+//! ballot from every agent within K_dep subgraph hops that precedes it in the round's
+//! ballot_priority order and no ballot it holds is for another proposal. If q (home B) commits
+//! too in that round and its owner comes later, that owner held the ballot of p's owner, which is
+//! p, so q = p (and symmetrically): two commits of one round stay more than K_dep hops apart
+//! whatever is lost. The owner announces
 //! its commit to its subgraph in an extra slot before the announcement hops, so no agent's
 //! context names a commit its owner did not make. A missing ballot blocks every commit whose
 //! owner lacks it: safety over liveness.
 //!
 //! **Drop-out and join.** An agent that stops transmitting mid-negotiation (its radio dies) is, to
 //! the others, a run of lost messages: under every_ballot no agent within K_dep subgraph hops of
-//! it commits for the rest of that negotiation (their plan entries come from the fallback),
-//! while commits farther away go on; the silent agent may still commit by itself, unannounced.
+//! it that comes after it in a round's ballot order commits in that round (their plan entries
+//! come from the fallback unless a later round lets them), while commits farther away go on; the
+//! silent agent may still commit by itself, unannounced.
 //! Under silent_consent it is simply absent from the votes. An agent that joins does so between
 //! negotiations: the next negotiation's Environment lists it and the driver prepares one more
 //! agent; nothing is carried from one negotiation to the next, so it takes part from round 1 like
@@ -87,6 +90,18 @@ enum class Phase : std::uint8_t {
     vote_own,      ///< CommitRule::every_ballot: each agent's own ballot to its subgraph
     announce_own,  ///< CommitRule::every_ballot: an owner's commit to its subgraph
 };
+
+//! CommitRule::every_ballot: the order in which owners need each other's ballots in round
+//! `round`. An owner needs the ballot of every agent within range that comes before it; for two
+//! owners within range of each other the later one then holds the earlier one's ballot, which
+//! names the earlier one's own proposal, and so refuses: one ballot per pair is enough for
+//! safety, and each owner waits for about half its range. Drawn from the shared seed and the
+//! round, so every agent computes the same order and none is always last.
+[[nodiscard]] constexpr std::uint64_t ballot_priority(std::uint64_t seed,
+                                                      std::uint32_t round,
+                                                      AgentId agent) noexcept {
+    return derive_seed(seed, 0xBA11077ULL, round, agent.value());
+}
 
 //! Slots one round takes: the bound a negotiation of R rounds stays within is R times this.
 [[nodiscard]] constexpr std::size_t slots_per_round(const NegotiationParams& params) noexcept {
@@ -436,7 +451,14 @@ private:
     //! every_ballot: the owner commits its elected proposal once every agent in range has a
     //! ballot here and none is for another proposal. Every agent notes the ballots it lacks.
     void decide_on_ballots() {
+        // Any ballot heard for another proposal vetoes (two ballots of one voter cannot both be
+        // true, so a second one vetoes too).
         bool conflict = false;
+        for (const Ballot& ballot : ballots_) {
+            conflict = conflict || (ballot.vote.kind == VoteKind::proposal && ballot.vote != vote_);
+        }
+        bool blocked = false;
+        const std::uint64_t mine_first = ballot_priority(params_.seed, round_, local_.agent);
         auto ballot = ballots_.begin();
         for (const AgentId voter : range_) {
             while (ballot != ballots_.end() && ballot->voter < voter) {
@@ -444,15 +466,11 @@ private:
             }
             if (ballot == ballots_.end() || ballot->voter != voter) {
                 gaps_.missing_ballots.push_back(voter);
-                continue;
-            }
-            // Two different ballots of one voter cannot both be true: treat them as conflict.
-            for (auto it = ballot; it != ballots_.end() && it->voter == voter; ++it) {
-                conflict = conflict || (it->vote.kind == VoteKind::proposal && it->vote != vote_);
+                blocked = blocked || ballot_priority(params_.seed, round_, voter) < mine_first;
             }
         }
         const bool mine = vote_.kind == VoteKind::proposal && vote_.key.agent == local_.agent;
-        if (!mine || own_commit_ || conflict || !gaps_.missing_ballots.empty()) {
+        if (!mine || own_commit_ || conflict || blocked) {
             return;
         }
         own_commit_ = Commit<Trajectory>{elected_.agent, elected_.candidate, elected_.trajectory,
