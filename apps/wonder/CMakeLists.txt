@@ -1,6 +1,7 @@
-# The wonder command-line program: run, eval, merge, gap, payload, scene, train, recall.
+# The wonder command-line program: run, eval, merge, gap, payload, scene, links, train, recall.
 # One file per subcommand (commands.hpp); train.cpp only with the learned components.
-add_executable(wonder_cli main.cpp run.cpp eval.cpp merge.cpp gap.cpp payload.cpp scene.cpp)
+add_executable(wonder_cli main.cpp run.cpp eval.cpp merge.cpp gap.cpp payload.cpp scene.cpp
+  links.cpp)
 set_target_properties(wonder_cli PROPERTIES OUTPUT_NAME wonder)
 add_executable(wonder::cli ALIAS wonder_cli)
 target_link_libraries(wonder_cli PRIVATE CLI11::CLI11 wonder::swarm wonder::draw

@@ -22,6 +22,7 @@ Command add_merge_command(CLI::App& app);    // merge.cpp
 Command add_gap_command(CLI::App& app);      // gap.cpp
 Command add_payload_command(CLI::App& app);  // payload.cpp
 Command add_scene_command(CLI::App& app);    // scene.cpp
+Command add_links_command(CLI::App& app);    // links.cpp
 #ifdef WONDER_HAVE_LEARNED
 Command add_train_command(CLI::App& app);   // train.cpp
 Command add_recall_command(CLI::App& app);  // recall.cpp

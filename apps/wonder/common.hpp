@@ -235,6 +235,8 @@ struct EpisodeOptions {
     std::string propagation = "default";  //!< a Propagation preset (physics/propagation.hpp)
     std::string materials;                //!< paper, scene or itu; empty: the preset's
     long long reflection_order = 0;       //!< 1..3 overrides the preset's; 0 keeps it
+    double link_loss = 0.0;  //!< loss probability of every A2A delivery in negotiations
+    std::string commit_rule = "silent_consent";  //!< or every_ballot (safe over lossy links)
     //! Folder of the learned methods' model files (wonder.wnn, wonder-stage2.wnn,
     //! wonder-dr.wnn); default: the weights shipped with wonder.
     std::string models = default_models_dir();
@@ -271,6 +273,14 @@ struct EpisodeOptions {
         app.add_option("--k-dep", k_dep, "K_dep, relay depth in subgraph hops")
             ->capture_default_str();
         app.add_option("--rounds", rounds, "R, negotiation rounds")->capture_default_str();
+        app.add_option("--link-loss", link_loss,
+                       "probability that a negotiation message to one neighbour is lost "
+                       "(seeded per decision; docs/robustness.md)")
+            ->capture_default_str();
+        app.add_option("--commit-rule", commit_rule,
+                       "silent_consent (the paper's) or every_ballot (safe over lossy links)")
+            ->check(CLI::IsMember({"silent_consent", "every_ballot"}))
+            ->capture_default_str();
         app.add_option("--threads", threads, "ray-tracing threads (0: all cores)")
             ->capture_default_str();
         app.add_option("--propagation", propagation,
@@ -307,6 +317,18 @@ struct EpisodeOptions {
         o.negotiation.k_c = count(k_c, "--k-c", 1, 65535);
         o.negotiation.k_dep = count(k_dep, "--k-dep", 0, 1024);
         o.negotiation.rounds = count(rounds, "--rounds", 0, 65535);
+        o.negotiation.commit_rule = commit_rule == "every_ballot"
+                                        ? wonder::CommitRule::every_ballot
+                                        : wonder::CommitRule::silent_consent;
+        if (!(link_loss >= 0.0 && link_loss <= 1.0)) {  // also NaN
+            fail(ErrorCode::invalid_argument, "--link-loss must be a probability in [0, 1] (got ",
+                 link_loss, ")");
+        }
+        if (link_loss > 0.0) {
+            wonder::LinkFaults faults;
+            faults.loss = link_loss;
+            o.link_faults = faults;
+        }
         return o;
     }
     [[nodiscard]] RadioEnvironmentParams env_params() const {

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     commands.push_back(add_recall_command(app));
 #endif
     commands.push_back(add_scene_command(app));
+    commands.push_back(add_links_command(app));
 
     try {
         app.parse(argc, argv);

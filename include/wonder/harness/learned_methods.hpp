@@ -191,6 +191,7 @@ inline void add_learned_methods(swarm::MethodRegistry& registry, const LearnedMo
                       rounds](const swarm::MethodOptions& o) -> std::unique_ptr<swarm::Method> {
                          onboard::PlannerOptions options;
                          options.negotiation = o.negotiation;
+                         options.link_faults = o.link_faults;
                          if (rounds) {
                              options.negotiation.rounds = *rounds;
                          }

@@ -19,6 +19,7 @@
 
 #include <wonder/concepts/observer.hpp>
 #include <wonder/negotiation/agent.hpp>
+#include <wonder/negotiation/faulty_transport.hpp>
 #include <wonder/negotiation/memory_transport.hpp>
 #include <wonder/negotiation/partition.hpp>
 #include <wonder/negotiation/sync_driver.hpp>
@@ -32,6 +33,11 @@ struct NegotiationOptions {
     //! Shuffle every inbox's arrival order (the result must not change; for tests).
     bool shuffle_arrivals = false;
     std::uint64_t shuffle_seed = 0;
+    //! Negotiate over faulty links (faulty_transport.hpp) with these faults on every link,
+    //! drawn from `link_seed`; pair with CommitRule::every_ballot to keep commits safe. Such a
+    //! run allocates (late deliveries are copied).
+    std::optional<LinkFaults> link_faults;
+    std::uint64_t link_seed = 0;
 };
 
 //! Negotiates in memory over the environment's A2A graph, again and again, keeping the graph,
@@ -68,6 +74,12 @@ public:
         transport_.reset(graph_);
         if (options.shuffle_arrivals) {
             transport_.shuffle_arrivals(options.shuffle_seed);
+        }
+        if (options.link_faults) {
+            FaultyTransport<InMemoryTransport> links(transport_, options.link_seed,
+                                                     *options.link_faults);
+            driver_.run(links, env, model, policy, *partition, params, observer, result);
+            return;
         }
         driver_.run(transport_, env, model, policy, *partition, params, observer, result);
     }

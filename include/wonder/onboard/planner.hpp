@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <type_traits>
 #include <vector>
@@ -32,6 +33,7 @@
 #include <wonder/core/ordering.hpp>
 #include <wonder/core/params.hpp>
 #include <wonder/core/plan.hpp>
+#include <wonder/core/rng.hpp>
 #include <wonder/negotiation/codec.hpp>
 #include <wonder/negotiation/negotiate.hpp>
 #include <wonder/onboard/link_guard.hpp>
@@ -58,6 +60,8 @@ struct OnboardPlan {
 struct PlannerOptions {
     NegotiationParams negotiation;  //!< K_c, K_dep, R (`tab:training_params`); seed per call
     bool guard = true;              //!< the link guard (off only for ablations and tests)
+    //! Negotiate over faulty A2A links (negotiation/faulty_transport.hpp), seeded per call.
+    std::optional<LinkFaults> link_faults;
 };
 
 //! A deployable WONDER planner over a world model and an election (file comment). Keeps its
@@ -87,10 +91,14 @@ public:
         NegotiationParams params = options_.negotiation;
         params.seed = seed;
         params.fallback = Fallback::keep_base;  // fallbacks below, root-first
+        NegotiationOptions links;
+        links.link_faults = options_.link_faults;
+        links.link_seed = derive_seed(seed, 0x11A4ULL);
         if (options_.guard) {
-            guarded_negotiator_.run(env, guarded_, policy_, params, out.negotiation, observer);
+            guarded_negotiator_.run(env, guarded_, policy_, params, out.negotiation, observer,
+                                    links);
         } else {
-            plain_negotiator_.run(env, *model_, policy_, params, out.negotiation, observer);
+            plain_negotiator_.run(env, *model_, policy_, params, out.negotiation, observer, links);
         }
         const Partition& partition =
             options_.guard ? guarded_negotiator_.partition() : plain_negotiator_.partition();

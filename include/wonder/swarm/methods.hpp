@@ -49,6 +49,7 @@
 #include <map>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
@@ -119,6 +120,9 @@ public:
 struct MethodOptions {
     NegotiationParams negotiation;  //!< K_c, K_dep, R, fallback (`tab:training_params`)
     FlockingParams flocking;        //!< for `flocking`
+    //! Negotiate over faulty A2A links (negotiation/faulty_transport.hpp), seeded per decision;
+    //! the negotiating methods honour it.
+    std::optional<LinkFaults> link_faults;
 };
 
 //! Builds a method from options.
@@ -420,16 +424,21 @@ namespace detail {
 template <class Pol>
 class WonderOracleMethod final : public Method {
 public:
-    WonderOracleMethod(NegotiationParams params, Pol policy, bool guard)
+    WonderOracleMethod(NegotiationParams params,
+                       Pol policy,
+                       bool guard,
+                       std::optional<LinkFaults> link_faults = std::nullopt)
         : params_(params), policy_(policy), guard_(guard) {
         params_.validate();
+        options_.link_faults = link_faults;
     }
 
     [[nodiscard]] Decision decide(RadioEnvironment& env, const DecisionContext& ctx) override {
         ConnectivityOracle model(env);
         NegotiationParams params = params_;
         params.seed = ctx.seed;
-        negotiator_.run(env, model, policy_, params, result_);
+        options_.link_seed = derive_seed(ctx.seed, 0x11A4ULL);
+        negotiator_.run(env, model, policy_, params, result_, NullObserver{}, options_);
         return detail::negotiated_decision(env, result_, model.evaluations(), guard_);
     }
 
@@ -442,6 +451,7 @@ private:
     NegotiationParams params_;
     Pol policy_;
     bool guard_;
+    NegotiationOptions options_;
     // Reused across the episode's synchronisation steps: a warm Negotiator allocates nothing.
     Negotiator<RadioEnvironment, ConnectivityOracle, Pol> negotiator_;
     NegotiationResult<Trajectory> result_;
@@ -466,20 +476,20 @@ private:
           "WONDER, oracle world model, connectivity-aware election and guard (K_c, K_dep, R)",
           [](const MethodOptions& o) {
               return std::make_unique<WonderOracleMethod<ConnectivityAwarePolicy>>(
-                  o.negotiation, ConnectivityAwarePolicy{}, true);
+                  o.negotiation, ConnectivityAwarePolicy{}, true, o.link_faults);
           });
     r.add("wonder-oracle-r1", "WONDER (oracle) w/o multi-round negotiation: R = 1",
           [](const MethodOptions& o) {
               NegotiationParams p = o.negotiation;
               p.rounds = 1;
               return std::make_unique<WonderOracleMethod<ConnectivityAwarePolicy>>(
-                  p, ConnectivityAwarePolicy{}, true);
+                  p, ConnectivityAwarePolicy{}, true, o.link_faults);
           });
     r.add("wonder-oracle-greedy",
           "WONDER (oracle) w/o election module: greedy deterministic reduction, no guard",
           [](const MethodOptions& o) {
               return std::make_unique<WonderOracleMethod<reference::GreedyPolicy>>(
-                  o.negotiation, reference::GreedyPolicy{}, false);
+                  o.negotiation, reference::GreedyPolicy{}, false, o.link_faults);
           });
     return r;
 }
