@@ -453,3 +453,28 @@ TEST_CASE("link faults out of range are refused with the value named") {
     CHECK_THROWS_AS(FaultyTransport<InMemoryTransport>(memory, 0, LinkFaults{-1, 0, 0, 0}), Error);
     static_assert(Transport<FaultyTransport<InMemoryTransport>>);
 }
+
+TEST_CASE("a Negotiator runs over faulty links when its options ask for them") {
+    auto spec = test::varied_spec(21);
+    spec.agents = 25;
+    spec.params.commit_rule = CommitRule::every_ballot;
+    const ToyEnvironment env = test::make_environment(spec);
+    const ToyModel model(env);
+    Negotiator<ToyEnvironment, ToyModel, GreedyPolicy> negotiator;
+    NegotiationResult<ToyCell> reliable;
+    NegotiationResult<ToyCell> faultless;
+    NegotiationResult<ToyCell> lossy;
+    NegotiationResult<ToyCell> again;
+    negotiator.run(env, model, GreedyPolicy{}, spec.params, reliable);
+    NegotiationOptions options;
+    options.link_faults = LinkFaults{};
+    negotiator.run(env, model, GreedyPolicy{}, spec.params, faultless, NullObserver{}, options);
+    check_same_outcome(faultless, reliable);
+    CHECK(faultless.traffic == reliable.traffic);
+    options.link_faults = LinkFaults{0.3, 0.0, 0, 0.0};
+    options.link_seed = 4;
+    negotiator.run(env, model, GreedyPolicy{}, spec.params, lossy, NullObserver{}, options);
+    negotiator.run(env, model, GreedyPolicy{}, spec.params, again, NullObserver{}, options);
+    check_same_outcome(lossy, again);
+    CHECK(std::ranges::any_of(lossy.incomplete_rounds, [](std::uint32_t r) { return r > 0; }));
+}
