@@ -37,21 +37,19 @@
 //! ballot_priority order and no ballot it holds is for another proposal. If q (home B) commits
 //! too in that round and its owner comes later, that owner held the ballot of p's owner, which is
 //! p, so q = p (and symmetrically): two commits of one round stay more than K_dep hops apart
-//! whatever is lost. The owner announces
-//! its commit to its subgraph in an extra slot before the announcement hops, so no agent's
-//! context names a commit its owner did not make. A missing ballot blocks every commit whose
-//! owner lacks it: safety over liveness.
+//! whatever is lost. The owner announces its commit to its subgraph in an extra slot before the
+//! announcement hops, so no agent's context names a commit its owner did not make. A missing
+//! ballot blocks every commit whose owner needs it: safety over liveness.
 //!
 //! **Drop-out and join.** An agent that stops transmitting mid-negotiation (its radio dies) is, to
 //! the others, a run of lost messages: under every_ballot no agent within K_dep subgraph hops of
 //! it that comes after it in a round's ballot order commits in that round (their plan entries
 //! come from the fallback unless a later round lets them), while commits farther away go on; the
-//! silent agent may still commit by itself, unannounced.
-//! Under silent_consent it is simply absent from the votes. An agent that joins does so between
-//! negotiations: the next negotiation's Environment lists it and the driver prepares one more
-//! agent; nothing is carried from one negotiation to the next, so it takes part from round 1 like
-//! any other. An agent unknown to the Environment cannot join mid-negotiation (the Transport
-//! rejects its packets).
+//! silent agent may still commit by itself, unannounced. Under silent_consent it is simply absent
+//! from the votes. An agent that joins does so between negotiations: the next negotiation's
+//! Environment lists it and the driver prepares one more agent; nothing is carried from one
+//! negotiation to the next, so it takes part from round 1 like any other. An agent unknown to the
+//! Environment cannot join mid-negotiation (the Transport rejects its packets).
 #ifndef WONDER_NEGOTIATION_AGENT_HPP
 #define WONDER_NEGOTIATION_AGENT_HPP
 
