@@ -26,6 +26,7 @@ Command add_merge_command(CLI::App& app);    // merge.cpp
 Command add_gap_command(CLI::App& app);      // gap.cpp
 Command add_payload_command(CLI::App& app);  // payload.cpp
 Command add_scene_command(CLI::App& app);    // scene.cpp
+Command add_links_command(CLI::App& app);    // links.cpp
 
 // The outputs of the item sweeps (item_sweep.hpp) from their items' results in item order,
 // for the commands themselves and for `wonder merge`.

@@ -84,6 +84,15 @@ TEST_CASE("the phase schedule is SyncDriver's: local, relay, votes, announcement
     CHECK(driver.elect_after() == 5);
     CHECK(driver.decide_after() == 9);
     CHECK(driver.total_slots() == 39);
+    CHECK(driver.schedule().size() == slots_per_round(NegotiationParams{}));
+    // The ballot rule's own slots sit where SyncDriver runs them: after the election and after
+    // the decision.
+    NegotiationParams ballots;
+    ballots.commit_rule = CommitRule::every_ballot;
+    driver.start(env, AgentId{0}, model, policy, partition, ballots);
+    CHECK(driver.schedule().size() == slots_per_round(ballots));
+    CHECK(driver.schedule()[driver.elect_after()] == Phase::vote_own);
+    CHECK(driver.schedule()[driver.decide_after()] == Phase::announce_own);
     NegotiationParams flat;
     flat.k_dep = 0;
     driver.start(env, AgentId{0}, model, policy, partition, flat);
@@ -92,11 +101,15 @@ TEST_CASE("the phase schedule is SyncDriver's: local, relay, votes, announcement
     CHECK(driver.decide_after() == 1);
 }
 
-TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances") {
+TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances, under both commit rules") {
     std::size_t idle_rounds = 0;
-    for (std::uint64_t index = 0; index < 200; ++index) {
-        const auto spec = test::varied_spec(index);
+    for (std::uint64_t index = 0; index < 400; ++index) {
+        // Every instance under each rule; greedy and softmax elections alternate.
+        auto spec = test::varied_spec(index % 200);
+        spec.params.commit_rule =
+            index < 200 ? CommitRule::silent_consent : CommitRule::every_ballot;
         CAPTURE(index);
+        CAPTURE(to_string(spec.params.commit_rule));
         CAPTURE(spec.agents);
         CAPTURE(test::topology_name(spec.topology));
         CAPTURE(spec.params.k_dep);
@@ -118,7 +131,7 @@ TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances") {
         }
     }
     // The family must contain negotiations SyncDriver cut short, or the idle rounds are untested.
-    CHECK(idle_rounds > 50);
+    CHECK(idle_rounds > 100);
 }
 
 TEST_CASE("per-agent drivers equal SyncDriver on the synthetic swarm of the socket tests") {

@@ -206,11 +206,19 @@ private:
             schedule_.push_back(Phase::relay_intra);
         }
         elect_after_ = schedule_.size();
+        // The ballot rule's own slots, where SyncDriver has them (agent.hpp, CommitRule).
+        const bool ballots = params_.commit_rule == CommitRule::every_ballot;
+        if (ballots) {
+            schedule_.push_back(Phase::vote_own);
+        }
         for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
             schedule_.push_back(Phase::vote_cross);
             schedule_.push_back(Phase::vote_intra);
         }
         decide_after_ = schedule_.size();
+        if (ballots) {
+            schedule_.push_back(Phase::announce_own);
+        }
         for (std::size_t hop = 0; hop < params_.k_dep; ++hop) {
             schedule_.push_back(Phase::announce_cross);
             schedule_.push_back(Phase::announce_intra);
