@@ -57,13 +57,32 @@ std::vector<AgentOutcome<trajectory_t<E>>> run_per_agent(const E& env,
 }
 
 template <class T>
-void check_same(const NegotiationResult<T>& per_agent, const NegotiationResult<T>& sync) {
+void check_same(const NegotiationResult<T>& per_agent,
+                const NegotiationResult<T>& sync,
+                const NegotiationParams& params = {}) {
     CHECK(per_agent.plan == sync.plan);
     CHECK(per_agent.source == sync.source);
     CHECK(per_agent.commits == sync.commits);
     CHECK(per_agent.rounds_run == sync.rounds_run);
     CHECK(per_agent.status == sync.status);
-    CHECK(per_agent.traffic == sync.traffic);
+    if (params.commit_rule == CommitRule::every_ballot && sync.rounds_run < params.rounds) {
+        // Under the ballot rule every agent sends a ballot (abstain, if nothing else) each
+        // round. SyncDriver skips the idle rounds at the end, whose ballots change nothing; a
+        // per-agent driver cannot know a round is idle and sends them: the same traffic plus
+        // those abstentions (none from an agent without neighbours).
+        CHECK(per_agent.traffic.total_bits() >= sync.traffic.total_bits());  // = alone
+        for (std::size_t k = 0; k < message_kind_count; ++k) {
+            CAPTURE(k);
+            if (k == static_cast<std::size_t>(MessageKind::vote)) {
+                CHECK(per_agent.traffic.bits_sent[k] >= sync.traffic.bits_sent[k]);
+            } else {
+                CHECK(per_agent.traffic.bits_sent[k] == sync.traffic.bits_sent[k]);
+                CHECK(per_agent.traffic.transmissions[k] == sync.traffic.transmissions[k]);
+            }
+        }
+    } else {
+        CHECK(per_agent.traffic == sync.traffic);
+    }
 }
 
 }  // namespace
@@ -120,13 +139,13 @@ TEST_CASE("per-agent drivers equal SyncDriver on 200 varied instances, under bot
             const GreedyPolicy policy;
             const auto sync = negotiate(env, model, policy, spec.params);
             const auto outcomes = run_per_agent(env, model, policy, spec.params);
-            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync);
+            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync, spec.params);
             idle_rounds += spec.params.rounds - sync.rounds_run;
         } else {
             const test::SoftmaxPolicy policy;
             const auto sync = negotiate(env, model, policy, spec.params);
             const auto outcomes = run_per_agent(env, model, policy, spec.params);
-            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync);
+            check_same(swarm_outcome<reference::ToyCell>(outcomes), sync, spec.params);
             idle_rounds += spec.params.rounds - sync.rounds_run;
         }
     }

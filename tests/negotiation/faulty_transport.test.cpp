@@ -276,7 +276,7 @@ TEST_CASE("silent_consent survives faulty links but its promises need a reliable
     MESSAGE("silent_consent runs with a violated promise: ", unsafe, " of 200");
 }
 
-TEST_CASE("the same seed gives the same faulty run; another seed another") {
+TEST_CASE("the same seed gives the same faulty run, another seed another") {
     auto spec = test::varied_spec(7);
     spec.agents = 30;
     spec.params.commit_rule = CommitRule::every_ballot;
