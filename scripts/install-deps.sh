@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package wonder builds, tests and runs with (see the README's table).
+#   bash scripts/install-deps.sh          what the build, the tests and the programs need
+#   bash scripts/install-deps.sh --fuzz   that and clang 16 with libFuzzer (scripts/fuzz.sh)
 set -euo pipefail
 packages=(
   build-essential cmake clang-format-16
@@ -8,6 +10,10 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev libpng-dev
   libopenmpi-dev openmpi-bin
 )
+if [ "${1:-}" = "--fuzz" ]; then
+  # libFuzzer's and the sanitizers' runtimes for clang 16 live in libclang-rt-16-dev.
+  packages+=(clang-16 libfuzzer-16-dev libclang-rt-16-dev)
+fi
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" \
