@@ -32,8 +32,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# Every public header must compile on its own (STYLE §2.6).
-if(WONDER_BUILD_TESTS)
+# Every public header must compile on its own (STYLE §2.6). scripts/sanitize.sh turns the check
+# off: it only compiles, the normal test build already does it, and under the sanitizers it costs
+# a hundred more compilations.
+option(WONDER_VERIFY_HEADERS "Check that every public header compiles on its own (with the tests)"
+  ON)
+if(WONDER_BUILD_TESTS AND WONDER_VERIFY_HEADERS)
   set(CMAKE_VERIFY_INTERFACE_HEADER_SETS ON)
 endif()
 

@@ -68,7 +68,7 @@ for t in "${targets[@]}"; do
   executed=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   files=$(find "$corpus" -type f | wc -l)
   bytes=$(du -sb "$corpus" | cut -f1)
-  crashes=$(find "$build/artifacts" -name "$t-*" -type f | wc -l)
+  crashes=$(find "$build/artifacts" -name "$t-*" -type f -not -name "*slow-unit*" | wc -l)
   line="$t: ${executed:-?} executions in ${elapsed} s, corpus ${files} files / ${bytes} bytes, exit ${status}, artifacts ${crashes}"
   echo "$line" | tee -a "$build/fuzz-summary.txt"
   if [ "$status" -ne 0 ]; then

@@ -130,3 +130,37 @@ TEST_CASE("PLY: truncated, out-of-range and malformed files are refused") {
     CHECK(missing.code == ErrorCode::io_error);
     CHECK(contains(missing.message, "absent.ply"));
 }
+
+// Found by fuzz/ply.fuzz.cpp: an element with no properties carries no bytes, so its count is
+// bounded by nothing; read as items it looped 10^15 times (a hang). It is skipped now.
+TEST_CASE("PLY: an element without properties is skipped whatever its count") {
+    TempDir dir("ply-empty-element");
+    const std::string header =
+        "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "element junk 999999999999999\nelement face 1\nproperty list uchar int vertex_indices\n"
+        "end_header\n";
+    write_text(dir / "ascii.ply",
+               "ply\nformat ascii 1.0\n" + header + "0 0 0\n1 0 0\n0 1 1\n3 0 1 2\n");
+    std::string binary = "ply\nformat binary_little_endian 1.0\n" + header;
+    for (const float c : {0.0F, 0.0F, 0.0F, 1.0F, 0.0F, 0.0F, 0.0F, 1.0F, 1.0F}) {
+        binary.append(reinterpret_cast<const char*>(&c), sizeof c);
+    }
+    binary.push_back(3);
+    for (const std::int32_t i : {0, 1, 2}) {
+        binary.append(reinterpret_cast<const char*>(&i), sizeof i);
+    }
+    write_text(dir / "binary.ply", binary);
+    for (const char* name : {"ascii.ply", "binary.ply"}) {
+        CAPTURE(name);
+        const TriangleMesh mesh = read_ply(dir / name);
+        CHECK(mesh.vertices.size() == 3);
+        CHECK(mesh.size() == 1);
+    }
+    // Without faces the scene loader refuses it with its own message, promptly.
+    write_text(dir / "no-faces.ply",
+               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+               "property float z\nelement junk 999999999999999\nend_header\n0 0 0\n1 0 0\n0 1 1\n");
+    const auto failure = failure_of([&] { (void)load_ply(dir / "no-faces.ply"); });
+    CHECK(failure.code == ErrorCode::parse_error);
+    CHECK(contains(failure.message, "no triangles"));
+}

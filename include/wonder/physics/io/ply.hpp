@@ -240,6 +240,11 @@ void read_ply_body(Reader& reader,
             wonder::detail::fail(ErrorCode::parse_error, path,
                                  ": PLY face element lacks a vertex_indices list");
         }
+        if (element.properties.empty()) {
+            // Its items carry no bytes, so nothing bounds its count by the file's size: a
+            // count of 10^15 would otherwise loop that many times over nothing.
+            continue;
+        }
         if (is_vertex && element.count <= reader.remaining()) {
             part.points.reserve(element.count);
         }
