@@ -10,7 +10,7 @@ if ! command -v "$formatter" >/dev/null 2>&1; then
   exit 2
 fi
 cd "$root"
-mapfile -t files < <(find include apps examples bench tests -type f \( -name '*.hpp' -o -name '*.cpp' \) \
+mapfile -t files < <(find include apps examples bench tests fuzz -type f \( -name '*.hpp' -o -name '*.cpp' \) \
   -not -path '*/build*' | sort)
 if [ "${1:-}" = "--check" ]; then
   # One process for the whole tree (a process per file takes minutes on a loaded machine);
