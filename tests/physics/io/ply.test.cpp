@@ -131,8 +131,9 @@ TEST_CASE("PLY: truncated, out-of-range and malformed files are refused") {
     CHECK(contains(missing.message, "absent.ply"));
 }
 
-// Found by fuzz/ply.fuzz.cpp: an element with no properties carries no bytes, so its count is
-// bounded by nothing; read as items it looped 10^15 times (a hang). It is skipped now.
+// Found while writing fuzz/ply.fuzz.cpp (by reading ply.hpp; the target, given this input,
+// timed out): an element with no properties carries no bytes, so nothing bounds its count,
+// and reading it item by item looped 10^15 times. It is skipped now.
 TEST_CASE("PLY: an element without properties is skipped whatever its count") {
     TempDir dir("ply-empty-element");
     const std::string header =
