@@ -18,6 +18,7 @@ include(CMakePackageConfigHelpers)
 option(WONDER_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(WONDER_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(WONDER_BUILD_BENCH "Build the Google Benchmark programs" OFF)
+option(WONDER_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 option(WONDER_BUILD_APPS "Build the wonder command-line program (needs wonder::swarm and wonder::draw)"
   ${PROJECT_IS_TOP_LEVEL})
 option(WONDER_WITH_SIMULATOR
@@ -34,8 +35,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# Every public header must compile on its own (STYLE §2.6).
-if(WONDER_BUILD_TESTS)
+# Every public header must compile on its own (STYLE §2.6). scripts/sanitize.sh turns the check
+# off: it only compiles, the normal test build already does it, and under the sanitizers it costs
+# a hundred more compilations.
+option(WONDER_VERIFY_HEADERS "Check that every public header compiles on its own (with the tests)"
+  ON)
+if(WONDER_BUILD_TESTS AND WONDER_VERIFY_HEADERS)
   set(CMAKE_VERIFY_INTERFACE_HEADER_SETS ON)
 endif()
 
@@ -127,6 +132,9 @@ if(WONDER_BUILD_EXAMPLES)
 endif()
 if(WONDER_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(WONDER_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 if(WONDER_BUILD_APPS AND TARGET wonder::swarm AND TARGET wonder::draw AND EXISTS "${PROJECT_SOURCE_DIR}/apps/CMakeLists.txt")
   add_subdirectory(apps)
