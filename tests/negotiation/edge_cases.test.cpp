@@ -1,5 +1,7 @@
 // Legitimate edge cases work; bad input is refused with a message naming the problem.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <doctest/doctest.h>
 
@@ -44,6 +46,50 @@ struct Wild {
                    const ElectionInfo&) const {
         return Election::pick(pool.size());
     }
+};
+
+//! The in-memory transport with the first proposal of every local Top-K packet rewritten to
+//! name agent `stranger`: a well-formed packet about an agent the swarm does not have.
+class StrangerTransport {
+public:
+    StrangerTransport(Graph graph, std::size_t latent_dim, std::uint32_t stranger)
+        : graph_(std::move(graph)), codec_(latent_dim), stranger_(stranger) {
+        inner_.reset(graph_);  // the transport keeps a reference: graph_ outlives it
+    }
+
+    void send(AgentId from,
+              std::span<const AgentId> to,
+              std::span<const std::byte> bytes,
+              std::size_t bits) {
+        BitReader reader(bytes, bits);
+        const MessageHeader header = codec_.read_header(reader);
+        if (header.kind != MessageKind::local || header.count == 0) {
+            inner_.send(from, to, bytes, bits);
+            return;
+        }
+        std::vector<Proposal<reference::ToyCell>> proposals(header.count);
+        for (auto& proposal : proposals) {
+            codec_.read_proposal(reader, proposal);
+        }
+        proposals.front().agent = AgentId{stranger_};
+        ++rewritten_;
+        BitWriter writer;
+        codec_.write_header(writer, header.kind, header.round, header.count);
+        for (const auto& proposal : proposals) {
+            (void)codec_.write_proposal(writer, proposal);
+        }
+        inner_.send(from, to, writer.bytes(), writer.bit_count());
+    }
+    void deliver() { inner_.deliver(); }
+    [[nodiscard]] std::size_t rewritten() const noexcept { return rewritten_; }
+    [[nodiscard]] auto inbox(AgentId agent) const { return inner_.inbox(agent); }
+
+private:
+    Graph graph_;
+    InMemoryTransport inner_;
+    PacketCodec<reference::ToyCell> codec_;
+    std::uint32_t stranger_;
+    std::size_t rewritten_ = 0;
 };
 
 }  // namespace
@@ -186,4 +232,20 @@ TEST_CASE("a policy electing outside its pool is refused") {
     const std::string message =
         error_of([&] { (void)negotiate(env, model, Wild{}, NegotiationParams{}); });
     CHECK(message.find("policy elected position") != std::string::npos);
+}
+
+TEST_CASE("a packet naming an agent outside the swarm is refused by name") {
+    // Found by reading the decoders while fuzzing the codec (docs/robustness.md): the id of a
+    // decoded proposal, vote, ballot or commit indexes per-agent tables further on.
+    const ToyEnvironment env(ToyInstance::random(3, 3, ToyTopology::complete, 5));
+    const OracleModel model(env);
+    StrangerTransport transport(a2a_graph(env), model.latent_dim(), 99);
+    const Partition partition = Partition::cliques(a2a_graph(env));
+    const std::string message = error_of([&] {
+        (void)negotiate_over(transport, env, model, GreedyPolicy{}, partition, NegotiationParams{});
+    });
+    INFO(message);
+    CHECK(transport.rewritten() > 0);
+    CHECK(message.find("naming agent 99") != std::string::npos);
+    CHECK(message.find("the swarm has 3 agents") != std::string::npos);
 }

@@ -157,6 +157,7 @@ public:
                  const NegotiationParams& params,
                  const PacketCodec<Trajectory>& codec) {
         refresh_local_knowledge(local_, env, agent, partition);
+        swarm_size_ = static_cast<std::size_t>(env.agent_count());
         model_ = &model;
         policy_ = &policy;
         params_ = params;
@@ -636,11 +637,22 @@ private:
             for (std::size_t i = 0; i < header->count; ++i) {
                 Proposal<Trajectory>& proposal = out.append();
                 codec_->read_proposal(reader, proposal);
+                check_member(proposal.agent, "proposal", message.from);
                 if (std::isnan(proposal.score)) {
                     detail::fail(ErrorCode::protocol_error, "agent ", local_.agent,
                                  " received a NaN score from agent ", message.from);
                 }
             }
+        }
+    }
+
+    //! A well-formed packet can still name an agent the swarm does not have; its id would index
+    //! the context's per-agent tables, so it is refused by name rather than read past them.
+    void check_member(AgentId named, const char* what, AgentId from) const {
+        if (named.index() >= swarm_size_) {
+            detail::fail(ErrorCode::protocol_error, "agent ", local_.agent, " received a ", what,
+                         " naming agent ", named, " from agent ", from, ", but the swarm has ",
+                         swarm_size_, " agents");
         }
     }
 
@@ -653,7 +665,9 @@ private:
                 continue;
             }
             for (std::size_t i = 0; i < header->count; ++i) {
-                out.push_back(codec_->read_vote(reader));
+                const ProposalKey vote = codec_->read_vote(reader);
+                check_member(vote.agent, "vote", message.from);
+                out.push_back(vote);
             }
         }
     }
@@ -671,6 +685,7 @@ private:
             for (std::size_t i = 0; i < header->count; ++i) {
                 Commit<Trajectory> commit;
                 codec_->read_announcement(reader, commit);
+                check_member(commit.agent, "commit", message.from);
                 commit.round = round_;
                 out.push_back(std::move(commit));
             }
@@ -686,7 +701,12 @@ private:
                 continue;
             }
             for (std::size_t i = 0; i < header->count; ++i) {
-                out.push_back(codec_->read_ballot(reader));
+                const Ballot ballot = codec_->read_ballot(reader);
+                check_member(ballot.voter, "ballot", message.from);
+                if (ballot.vote.kind == VoteKind::proposal) {
+                    check_member(ballot.vote.key.agent, "ballot", message.from);
+                }
+                out.push_back(ballot);
             }
         }
     }
@@ -763,6 +783,8 @@ private:
     const Pol* policy_ = nullptr;
     NegotiationParams params_;
     const PacketCodec<Trajectory>* codec_ = nullptr;
+    std::size_t swarm_size_ =
+        0;  ///< agents are 0..swarm_size_-1: a packet naming another is refused
 
     std::uint32_t round_ = 0;
     bool ended_ = false;
