@@ -25,6 +25,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "eval_tables.hpp"
+#include "item_sweep.hpp"
 #include "mpi_world.hpp"
 #include "render.hpp"
 #include "sweep.hpp"
@@ -115,19 +116,6 @@ int cmd_eval(const EvalOptions& o) {
     const fs::path my_rows = world.parallel() ? out / ("episodes" + suffix + ".jsonl") : rows_file;
     const fs::path my_timings =
         world.parallel() ? out / ("timings" + suffix + ".csv") : timings_file;
-    const auto rank_files = [&](const std::string& stem, const std::string& ext) {
-        std::vector<fs::path> files;
-        if (fs::is_directory(out)) {
-            for (const auto& entry : fs::directory_iterator(out)) {
-                const std::string name = entry.path().filename().string();
-                if (name.rfind(stem + ".rank-", 0) == 0 && entry.path().extension() == ext) {
-                    files.push_back(entry.path());
-                }
-            }
-        }
-        std::sort(files.begin(), files.end());
-        return files;
-    };
     // The episodes this folder already holds, when resuming the same sweep and shard.
     EpisodeRows finished;
     if (o.resume && fs::exists(out / "sweep.json")) {
@@ -139,7 +127,7 @@ int cmd_eval(const EvalOptions& o) {
                  " differs); use another --out, or drop --resume to start it again");
         }
         std::vector<fs::path> files{rows_file};
-        for (const auto& f : rank_files("episodes", ".jsonl")) {
+        for (const auto& f : rank_files_of(out, "episodes")) {
             files.push_back(f);
         }
         for (const auto& file : files) {
@@ -155,7 +143,7 @@ int cmd_eval(const EvalOptions& o) {
         write_text(out / "sweep.json", manifest.dump(1) + "\n");
         // Rewritten from what is kept: drops a last line cut short by an interruption.
         write_text(rows_file, json_lines(finished));
-        for (const auto& f : rank_files("episodes", ".jsonl")) {
+        for (const auto& f : rank_files_of(out, "episodes")) {
             fs::remove(f);
         }
         if (finished.empty() || !fs::exists(timings_file)) {
@@ -261,10 +249,10 @@ int cmd_eval(const EvalOptions& o) {
             timings << text;
         }
         timings.close();
-        for (const auto& f : rank_files("episodes", ".jsonl")) {
+        for (const auto& f : rank_files_of(out, "episodes")) {
             fs::remove(f);
         }
-        for (const auto& f : rank_files("timings", ".csv")) {
+        for (const auto& f : rank_files_of(out, "timings")) {
             fs::remove(f);
         }
     }

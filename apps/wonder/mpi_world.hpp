@@ -40,60 +40,12 @@ public:
 
     //! Every rank's text at rank 0, in rank order; the other ranks get nothing.
     [[nodiscard]] std::vector<std::string> gather(const std::string& mine) const {
-#ifdef WONDER_HAVE_MPI
-        if (parallel()) {
-            const int length = checked_length(mine.size());
-            std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
-            MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-            std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
-            std::size_t total = 0;
-            for (std::size_t r = 0; r < lengths.size(); ++r) {
-                offsets[r] = static_cast<int>(total);
-                total += static_cast<std::size_t>(lengths[r]);
-                (void)checked_length(total);
-            }
-            std::string all(rank_ == 0 ? total : 0, '\0');
-            MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(),
-                        MPI_CHAR, 0, MPI_COMM_WORLD);
-            std::vector<std::string> out;
-            if (rank_ == 0) {
-                for (std::size_t r = 0; r < lengths.size(); ++r) {
-                    out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
-                                             static_cast<std::size_t>(lengths[r])));
-                }
-            }
-            return out;
-        }
-#endif
-        return {mine};
+        return collect(mine, false);
     }
 
     //! Every rank's text at every rank, in rank order (alone: {mine}).
     [[nodiscard]] std::vector<std::string> all_gather(const std::string& mine) const {
-#ifdef WONDER_HAVE_MPI
-        if (parallel()) {
-            const int length = checked_length(mine.size());
-            std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
-            MPI_Allgather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, MPI_COMM_WORLD);
-            std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
-            std::size_t total = 0;
-            for (std::size_t r = 0; r < lengths.size(); ++r) {
-                offsets[r] = static_cast<int>(total);
-                total += static_cast<std::size_t>(lengths[r]);
-                (void)checked_length(total);
-            }
-            std::string all(total, '\0');
-            MPI_Allgatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(),
-                           offsets.data(), MPI_CHAR, MPI_COMM_WORLD);
-            std::vector<std::string> out;
-            for (std::size_t r = 0; r < lengths.size(); ++r) {
-                out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
-                                         static_cast<std::size_t>(lengths[r])));
-            }
-            return out;
-        }
-#endif
-        return {mine};
+        return collect(mine, true);
     }
 
     //! Waits for every rank.
@@ -133,6 +85,48 @@ private:
             MPI_Finalize();
         }
 #endif
+    }
+
+    //! gather (to rank 0) or all_gather (to everyone): the lengths first, then the texts.
+    [[nodiscard]] std::vector<std::string> collect(const std::string& mine, bool everyone) const {
+#ifdef WONDER_HAVE_MPI
+        if (parallel()) {
+            const int length = checked_length(mine.size());
+            std::vector<int> lengths(static_cast<std::size_t>(size_), 0);
+            if (everyone) {
+                MPI_Allgather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, MPI_COMM_WORLD);
+            } else {
+                MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+            }
+            std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
+            std::size_t total = 0;
+            for (std::size_t r = 0; r < lengths.size(); ++r) {
+                offsets[r] = static_cast<int>(total);
+                total += static_cast<std::size_t>(lengths[r]);
+                (void)checked_length(total);
+            }
+            const bool receives = everyone || rank_ == 0;
+            std::string all(receives ? total : 0, '\0');
+            if (everyone) {
+                MPI_Allgatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(),
+                               offsets.data(), MPI_CHAR, MPI_COMM_WORLD);
+            } else {
+                MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(),
+                            offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+            }
+            std::vector<std::string> out;
+            if (receives) {
+                for (std::size_t r = 0; r < lengths.size(); ++r) {
+                    out.push_back(all.substr(static_cast<std::size_t>(offsets[r]),
+                                             static_cast<std::size_t>(lengths[r])));
+                }
+            }
+            return out;
+        }
+#else
+        (void)everyone;
+#endif
+        return {mine};
     }
 
     //! MPI counts are ints: more than 2 GiB in one collective is refused with a clear error
