@@ -49,6 +49,15 @@ extra_seeds() {
     dcop) echo "$root/data/dcop" ;;
   esac
 }
+# Input length cap per target (libFuzzer's -max_len; 0 lets it pick the largest seed). The OSM
+# export seed is 96 KB, which made libFuzzer mutate inputs of up to 96 KB at ~150 executions/s;
+# 16 KB still holds dozens of buildings and runs at ~2000/s (seeds beyond it are truncated).
+max_len() {
+  case "$1" in
+    geojson) echo 16384 ;;
+    *) echo 0 ;;
+  esac
+}
 mkdir -p "$build/seeds/geojson"
 cp "$root"/data/*.geojson "$build/seeds/geojson/"
 failed=0
@@ -61,6 +70,7 @@ for t in "${targets[@]}"; do
   # -timeout: one input taking 10 s is a hang; -rss_limit_mb / -malloc_limit_mb: runaway memory.
   # shellcheck disable=SC2046
   "$build/fuzz/wonder_fuzz_$t" -runs="$runs" -max_total_time="$seconds" -timeout=10 \
+    -max_len="$(max_len "$t")" \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
     -artifact_prefix="$build/artifacts/$t-" "$corpus" "$root/fuzz/corpus/$t" \
     $(extra_seeds "$t") >"$log" 2>&1 || status=$?
