@@ -4,7 +4,7 @@
 #   bash scripts/install-deps.sh --fuzz   that and clang 16 with libFuzzer (scripts/fuzz.sh)
 set -euo pipefail
 packages=(
-  build-essential cmake clang-format-16
+  build-essential cmake clang-format-16 clang-16
   libeigen3-dev libembree-dev libtbb-dev
   doctest-dev libbenchmark-dev libcli11-dev
   libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev libpng-dev
@@ -13,7 +13,7 @@ packages=(
 )
 if [ "${1:-}" = "--fuzz" ]; then
   # libFuzzer's and the sanitizers' runtimes for clang 16 live in libclang-rt-16-dev.
-  packages+=(clang-16 libfuzzer-16-dev libclang-rt-16-dev)
+  packages+=(libfuzzer-16-dev libclang-rt-16-dev)
 fi
 missing=()
 for package in "${packages[@]}"; do

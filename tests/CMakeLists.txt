@@ -84,4 +84,5 @@ endif()
 
 add_subdirectory(format)
 add_subdirectory(layering)
+add_subdirectory(portability)
 add_subdirectory(package)

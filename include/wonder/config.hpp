@@ -34,4 +34,21 @@ namespace wonder::detail {
                  : ::wonder::detail::assertion_failed(#condition, message, __FILE__, __LINE__))
 #endif
 
+//! Exact floating point in the SIMD clones (physics/metrics.hpp, physics/a2g_field.hpp): the
+//! clones for AVX-512, AVX2 and the x86-64 baseline must give the same bits, so no clone may fuse
+//! a multiply and an add into an FMA. GCC takes a function attribute,
+//! `WONDER_NO_FP_CONTRACT` before the function; clang ignores that attribute and takes a pragma
+//! over the code instead, so those headers also enclose their body in
+//! `WONDER_EXACT_FP_BEGIN` ... `WONDER_EXACT_FP_END` (a pushed and popped pragma: code that
+//! includes them keeps its own setting).
+#if defined(__clang__)
+#define WONDER_NO_FP_CONTRACT
+#define WONDER_EXACT_FP_BEGIN _Pragma("float_control(push)") _Pragma("clang fp contract(off)")
+#define WONDER_EXACT_FP_END _Pragma("float_control(pop)")
+#else
+#define WONDER_NO_FP_CONTRACT [[gnu::optimize("fp-contract=off")]]
+#define WONDER_EXACT_FP_BEGIN
+#define WONDER_EXACT_FP_END
+#endif
+
 #endif  // WONDER_CONFIG_HPP

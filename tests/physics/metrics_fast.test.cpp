@@ -123,14 +123,17 @@ TEST_CASE("lanes_log is within 2 ulp of std::log over the whole normal range") {
             }
             physics::detail::lanes_log<4>(x4);
             for (std::size_t j = 0; j < 4; ++j) {
-                REQUIRE(x4[j] == y[4 * h + j]);
+                const double got = x4[j];  // (a vector element cannot bind to doctest's reference)
+                REQUIRE(got == double{y[4 * h + j]});
             }
         }
         for (std::size_t h = 0; h < 4; ++h) {
             physics::detail::Simd<2>::D x2{x[2 * h], x[2 * h + 1]};
             physics::detail::lanes_log<2>(x2);
-            REQUIRE(x2[0] == y[2 * h]);
-            REQUIRE(x2[1] == y[2 * h + 1]);
+            const double got0 = x2[0];
+            const double got1 = x2[1];
+            REQUIRE(got0 == double{y[2 * h]});
+            REQUIRE(got1 == double{y[2 * h + 1]});
         }
         for (std::size_t j = 0; j < physics::detail::lane_count; ++j) {
             const double want = std::log(x[j]);

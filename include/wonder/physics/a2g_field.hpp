@@ -58,6 +58,8 @@
 #include <wonder/physics/propagation.hpp>
 #include <wonder/physics/scene.hpp>
 
+WONDER_EXACT_FP_BEGIN
+
 namespace wonder::physics {
 
 //! Speed of light in vacuum, m/s.
@@ -1903,22 +1905,7 @@ template <bool WithServer>
 
 // Clones of compose_pass: AVX-512 with DQ has the float/double <-> int64 conversions in vector
 // form; AVX2 has its own clone below (compose_pass_narrow), older CPUs run the scalar loop.
-[[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline void
-compose_pass_avx512(const float* const* gains,
-                    std::size_t maps,
-                    std::size_t cells,
-                    double eirp_mw,
-                    double* serving,
-                    double* total,
-                    std::int64_t* total_q,
-                    std::uint16_t* server) noexcept {
-    if (server != nullptr) {
-        compose_pass<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
-    } else {
-        compose_pass<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
-    }
-}
-[[gnu::optimize("fp-contract=off")]] inline void compose_pass_baseline(
+[[gnu::target("avx512f,avx512dq")]] WONDER_NO_FP_CONTRACT inline void compose_pass_avx512(
     const float* const* gains,
     std::size_t maps,
     std::size_t cells,
@@ -1927,6 +1914,20 @@ compose_pass_avx512(const float* const* gains,
     double* total,
     std::int64_t* total_q,
     std::uint16_t* server) noexcept {
+    if (server != nullptr) {
+        compose_pass<true>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    } else {
+        compose_pass<false>(gains, maps, cells, eirp_mw, serving, total, total_q, server);
+    }
+}
+WONDER_NO_FP_CONTRACT inline void compose_pass_baseline(const float* const* gains,
+                                                        std::size_t maps,
+                                                        std::size_t cells,
+                                                        double eirp_mw,
+                                                        double* serving,
+                                                        double* total,
+                                                        std::int64_t* total_q,
+                                                        std::uint16_t* server) noexcept {
     if (server != nullptr) {
         compose_scalar<true>(gains, maps, 0, cells, eirp_mw, serving, total, total_q, server);
     } else {
@@ -2022,7 +2023,7 @@ template <bool WithServer>
     compose_scalar<WithServer>(gains, maps, c, cells, eirp_mw, serving, total, total_q, server);
 }
 
-[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline void compose_pass_avx2(
+[[gnu::target("avx2")]] WONDER_NO_FP_CONTRACT inline void compose_pass_avx2(
     const float* const* gains,
     std::size_t maps,
     std::size_t cells,
@@ -2137,19 +2138,19 @@ inline void compose_dispatch(std::span<const float* const> gains,
     return listed;
 }
 
-[[gnu::target("avx512f,avx512dq"), gnu::optimize("fp-contract=off")]] inline std::size_t
-preview_blocks_avx512(const float* fresh,
-                      const float* const* gains,
-                      std::size_t maps,
-                      const std::int64_t* total_q,
-                      const double* serving_base,
-                      const std::uint16_t* server,
-                      std::size_t uav,
-                      double eirp_mw,
-                      std::size_t full_blocks,
-                      double* serving,
-                      double* total,
-                      std::uint32_t* blocks) noexcept {
+[[gnu::target("avx512f,avx512dq")]] WONDER_NO_FP_CONTRACT inline std::size_t preview_blocks_avx512(
+    const float* fresh,
+    const float* const* gains,
+    std::size_t maps,
+    const std::int64_t* total_q,
+    const double* serving_base,
+    const std::uint16_t* server,
+    std::size_t uav,
+    double eirp_mw,
+    std::size_t full_blocks,
+    double* serving,
+    double* total,
+    std::uint32_t* blocks) noexcept {
     return preview_blocks_pass(fresh, gains, maps, total_q, serving_base, server, uav, eirp_mw,
                                full_blocks, serving, total, blocks);
 }
@@ -2369,5 +2370,7 @@ private:
 };
 
 }  // namespace wonder::physics
+
+WONDER_EXACT_FP_END
 
 #endif  // WONDER_PHYSICS_A2G_FIELD_HPP

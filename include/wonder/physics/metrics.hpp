@@ -44,6 +44,8 @@
 #include <wonder/config.hpp>
 #include <wonder/error.hpp>
 
+WONDER_EXACT_FP_BEGIN
+
 namespace wonder::physics {
 
 //! Which quantity mu_2 is.
@@ -329,7 +331,12 @@ template <std::size_t W>
     const D c = __builtin_bit_cast(D, (j << 48) | 0x3FF0000000000000LL);
     D table_hi;
     D table_lo;
-    if constexpr (W == 8) {
+#if defined(__clang__)
+    constexpr bool two_source_permute = false;  // clang has no __builtin_shuffle
+#else
+    constexpr bool two_source_permute = W == 8;
+#endif
+    if constexpr (two_source_permute) {
         D hi_lo;
         D hi_hi;
         D lo_lo;
@@ -342,7 +349,7 @@ template <std::size_t W>
         table_lo = __builtin_shuffle(lo_lo, lo_hi, j);
     } else {
         // Narrower vectors: one load per lane (measured faster on AVX2 than two permutes and a
-        // select).
+        // select); also clang's AVX-512 path, the same values.
         for (std::size_t q = 0; q < W; ++q) {
             table_hi[q] = ln_table_hi[static_cast<std::size_t>(j[q])];
             table_lo[q] = ln_table_lo[static_cast<std::size_t>(j[q])];
@@ -639,7 +646,7 @@ template <std::size_t W>
 }
 
 // The clones. Each is the same template at its CPU's native width.
-[[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx512(
+[[gnu::target("avx512f")]] WONDER_NO_FP_CONTRACT inline MetricSums metric_pass_avx512(
     const double* serving,
     const double* total,
     std::size_t n,
@@ -648,7 +655,7 @@ template <std::size_t W>
     BlockSums* block_sums = nullptr) noexcept {
     return metric_pass<8>(serving, total, n, k, rates, block_sums);
 }
-[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_avx2(
+[[gnu::target("avx2")]] WONDER_NO_FP_CONTRACT inline MetricSums metric_pass_avx2(
     const double* serving,
     const double* total,
     std::size_t n,
@@ -657,7 +664,7 @@ template <std::size_t W>
     BlockSums* block_sums = nullptr) noexcept {
     return metric_pass<4>(serving, total, n, k, rates, block_sums);
 }
-[[gnu::optimize("fp-contract=off")]] inline MetricSums metric_pass_baseline(
+WONDER_NO_FP_CONTRACT inline MetricSums metric_pass_baseline(
     const double* serving,
     const double* total,
     std::size_t n,
@@ -667,18 +674,18 @@ template <std::size_t W>
     return metric_pass<2>(serving, total, n, k, rates, block_sums);
 }
 
-[[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]] inline MetricSums
-metric_delta_pass_avx512(const double* serving,
-                         const double* total,
-                         std::size_t n,
-                         const std::uint32_t* blocks,
-                         std::size_t block_count,
-                         const MetricConstants& k,
-                         const BlockSums* base,
-                         double* rates) noexcept {
+[[gnu::target("avx512f")]] WONDER_NO_FP_CONTRACT inline MetricSums metric_delta_pass_avx512(
+    const double* serving,
+    const double* total,
+    std::size_t n,
+    const std::uint32_t* blocks,
+    std::size_t block_count,
+    const MetricConstants& k,
+    const BlockSums* base,
+    double* rates) noexcept {
     return metric_delta_pass<8>(serving, total, n, blocks, block_count, k, base, rates);
 }
-[[gnu::target("avx2"), gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_avx2(
+[[gnu::target("avx2")]] WONDER_NO_FP_CONTRACT inline MetricSums metric_delta_pass_avx2(
     const double* serving,
     const double* total,
     std::size_t n,
@@ -689,15 +696,14 @@ metric_delta_pass_avx512(const double* serving,
     double* rates) noexcept {
     return metric_delta_pass<4>(serving, total, n, blocks, block_count, k, base, rates);
 }
-[[gnu::optimize("fp-contract=off")]] inline MetricSums metric_delta_pass_baseline(
-    const double* serving,
-    const double* total,
-    std::size_t n,
-    const std::uint32_t* blocks,
-    std::size_t block_count,
-    const MetricConstants& k,
-    const BlockSums* base,
-    double* rates) noexcept {
+WONDER_NO_FP_CONTRACT inline MetricSums metric_delta_pass_baseline(const double* serving,
+                                                                   const double* total,
+                                                                   std::size_t n,
+                                                                   const std::uint32_t* blocks,
+                                                                   std::size_t block_count,
+                                                                   const MetricConstants& k,
+                                                                   const BlockSums* base,
+                                                                   double* rates) noexcept {
     return metric_delta_pass<2>(serving, total, n, blocks, block_count, k, base, rates);
 }
 
@@ -963,5 +969,7 @@ private:
 };
 
 }  // namespace wonder::physics
+
+WONDER_EXACT_FP_END
 
 #endif  // WONDER_PHYSICS_METRICS_HPP
