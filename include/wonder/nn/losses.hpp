@@ -29,6 +29,24 @@ inline void check_same_shape(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
     }
 }
 
+//! Huber of every residual r: 0.5 r^2 for |r| <= delta, delta (|r| - 0.5 delta) beyond.
+[[nodiscard]] inline Eigen::ArrayXXd huber_values(const Eigen::ArrayXXd& r, double delta) {
+    const Eigen::ArrayXXd a = r.abs();
+    return (a <= delta).select(0.5 * r * r, delta * (a - 0.5 * delta));
+}
+
+//! The derivative of huber_values with respect to r: r clamped to [-delta, delta].
+[[nodiscard]] inline Eigen::ArrayXXd huber_slopes(const Eigen::ArrayXXd& r, double delta) {
+    return r.max(-delta).min(delta);
+}
+
+inline void check_huber_delta(double delta) {
+    if (!(delta > 0.0) || !std::isfinite(delta)) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "Huber delta ", delta,
+                             " (need a positive finite value)");
+    }
+}
+
 //! dL/dz for u = z / (|z| + eps) given g = dL/du: g/d - z (z . g) / (|z| d^2), d = |z| + eps
 //! (the second term vanishes at z = 0).
 [[nodiscard]] inline Eigen::VectorXd normalise_backward(const Eigen::VectorXd& z,
@@ -51,18 +69,13 @@ inline void check_same_shape(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                   double delta,
                                   Eigen::MatrixXd* grad = nullptr) {
     detail::check_same_shape(prediction, target, "Huber loss");
-    if (!(delta > 0.0) || !std::isfinite(delta)) {
-        wonder::detail::fail(ErrorCode::invalid_argument, "Huber delta ", delta,
-                             " (need a positive finite value)");
-    }
+    detail::check_huber_delta(delta);
     const Eigen::ArrayXXd r = (prediction - target).array();
-    const Eigen::ArrayXXd a = r.abs();
     const double n = static_cast<double>(r.size());
-    const double sum = (a <= delta).select(0.5 * r * r, delta * (a - 0.5 * delta)).sum();
     if (grad != nullptr) {
-        *grad = (r.max(-delta).min(delta) / n).matrix();
+        *grad = (detail::huber_slopes(r, delta) / n).matrix();
     }
-    return sum / n;
+    return detail::huber_values(r, delta).sum() / n;
 }
 
 //! Mean over columns of || z/(|z| + eps) - t/(|t| + eps) ||^2 with t treated as a constant
