@@ -1,5 +1,6 @@
-// Adam against its closed-form first step and on a quadratic it must minimise; a small MLP
-// trained with it on a smooth regression (tiny, < 1 s).
+// Adam against its closed-form first step and on a quadratic it must minimise; gradient-norm
+// clipping against its closed form; a small MLP trained with Adam on a smooth regression
+// (tiny, < 1 s).
 #include <cmath>
 #include <cstdint>
 
@@ -51,6 +52,29 @@ TEST_CASE("Adam refuses non-finite gradients and mismatched sizes, leaving the s
     CHECK_THROWS_WITH_AS(Adam(2, AdamParams{.learning_rate = -1.0}),
                          doctest::Contains("learning rate"), Error);
     CHECK_THROWS_AS(Adam(2, AdamParams{.beta1 = 1.0}), Error);
+}
+
+TEST_CASE("gradient-norm clipping: scaled by max / (norm + 1e-6) above the bound, else untouched") {
+    Eigen::VectorXd g(2);
+    g << 3.0, 4.0;
+    CHECK(clip_gradient_norm(g, 10.0) == 5.0);
+    CHECK(g == Eigen::Vector2d(3.0, 4.0));
+    g << 30.0, -40.0;
+    CHECK(clip_gradient_norm(g, 10.0) == doctest::Approx(50.0));
+    const double factor = 10.0 / (50.0 + 1e-6);
+    CHECK(g(0) == doctest::Approx(30.0 * factor).epsilon(1e-14));
+    CHECK(g(1) == doctest::Approx(-40.0 * factor).epsilon(1e-14));
+    CHECK(g.norm() == doctest::Approx(50.0 * factor).epsilon(1e-14));
+    CHECK(g.norm() < 10.0);
+    // At the bound the factor max / (norm + 1e-6) is below 1: PyTorch scales it too.
+    g << 6.0, 8.0;
+    (void)clip_gradient_norm(g, 10.0);
+    CHECK(g(0) == doctest::Approx(6.0 * 10.0 / (10.0 + 1e-6)).epsilon(1e-14));
+    CHECK(g(0) < 6.0);
+    CHECK_THROWS_WITH_AS((void)clip_gradient_norm(g, 0.0), doctest::Contains("clip norm 0"), Error);
+    g(1) = std::nan("");
+    CHECK_THROWS_WITH_AS((void)clip_gradient_norm(g, 10.0), doctest::Contains("non-finite"), Error);
+    CHECK(g(0) == doctest::Approx(6.0 * 10.0 / (10.0 + 1e-6)).epsilon(1e-14));
 }
 
 TEST_CASE("an MLP trained with Adam and the Huber loss fits sin on [-pi, pi]") {

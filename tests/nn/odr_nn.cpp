@@ -3,6 +3,10 @@
 #include <wonder/nn/adam.hpp>
 #include <wonder/nn/election_actor.hpp>
 #include <wonder/nn/jepa.hpp>
+#include <wonder/nn/layer_norm.hpp>
 #include <wonder/nn/losses.hpp>
+#include <wonder/nn/mappo_mlp.hpp>
 #include <wonder/nn/mlp.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/nn/value_loss.hpp>
+#include <wonder/nn/value_norm.hpp>

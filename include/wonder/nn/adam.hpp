@@ -1,6 +1,7 @@
 //! @file adam.hpp
 //! @brief The Adam optimiser (Kingma & Ba 2015) over a flat parameter vector, with optional
-//! decoupled weight decay (AdamW), as the training stages of `alg:wonder_training` use it.
+//! decoupled weight decay (AdamW), as the training stages of `alg:wonder_training` use it, and
+//! the gradient-norm clipping MAPPO applies before each step.
 #ifndef WONDER_NN_ADAM_HPP
 #define WONDER_NN_ADAM_HPP
 
@@ -39,6 +40,27 @@ struct AdamParams {
         }
     }
 };
+
+//! Gradient-norm clipping as PyTorch's nn.utils.clip_grad_norm_ does it (MAPPO clips each
+//! network's gradient to norm 10, on-policy's max_grad_norm): with n = |g|_2, g is scaled by
+//! max_norm / (n + 1e-6) when that factor is below 1 and left alone otherwise. Returns n, the
+//! norm before clipping. A non-finite gradient throws and leaves g unchanged.
+inline double clip_gradient_norm(Eigen::VectorXd& g, double max_norm) {
+    if (!(max_norm > 0.0) || !std::isfinite(max_norm)) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "gradient clip norm ", max_norm,
+                             " (need a positive finite value)");
+    }
+    if (!g.allFinite()) {
+        wonder::detail::fail(ErrorCode::invalid_input,
+                             "gradient clipping: non-finite gradient (diverged training?)");
+    }
+    const double norm = g.norm();
+    const double factor = max_norm / (norm + 1e-6);
+    if (factor < 1.0) {
+        g *= factor;
+    }
+    return norm;
+}
 
 //! Adam state for n parameters: first and second moment estimates and the step count.
 class Adam {
