@@ -176,13 +176,7 @@ struct MappoMlpParameters {
     //! Sets the blocks from a vector in for_each_block's order; throws on a wrong length or a
     //! non-finite value.
     void assign(const Eigen::VectorXd& values) {
-        if (values.size() != static_cast<Eigen::Index>(size())) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "MAPPO MLP has ", size(),
-                                 " parameters, got ", values.size());
-        }
-        if (!values.allFinite()) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "non-finite MAPPO MLP parameter");
-        }
+        detail::check_flat_parameters(values, size(), "MAPPO MLP");
         Eigen::Index at = 0;
         for_each_block(*this, [&](auto& b) {
             b.reshaped() = values.segment(at, b.size());

@@ -122,6 +122,20 @@ namespace detail {
     return grad;
 }
 
+//! Throws unless `values` has `expected` entries, all finite: the check of a network's
+//! set_parameters; `what` names the network in the message.
+inline void check_flat_parameters(const Eigen::VectorXd& values,
+                                  std::size_t expected,
+                                  const char* what) {
+    if (values.size() != static_cast<Eigen::Index>(expected)) {
+        wonder::detail::fail(ErrorCode::invalid_argument, what, " has ", expected,
+                             " parameters, got ", values.size());
+    }
+    if (!values.allFinite()) {
+        wonder::detail::fail(ErrorCode::invalid_argument, "non-finite ", what, " parameter");
+    }
+}
+
 }  // namespace detail
 
 //! A fully connected network; copyable value type.
@@ -279,13 +293,7 @@ public:
 
     //! Sets every weight and bias from a vector in the order of parameters().
     void set_parameters(const Eigen::VectorXd& values) {
-        if (values.size() != static_cast<Eigen::Index>(parameter_count())) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "MLP has ", parameter_count(),
-                                 " parameters, got ", values.size());
-        }
-        if (!values.allFinite()) {
-            wonder::detail::fail(ErrorCode::invalid_argument, "non-finite MLP parameter");
-        }
+        detail::check_flat_parameters(values, parameter_count(), "MLP");
         Eigen::Index at = 0;
         for (DenseLayer& l : layers_) {
             l.weight.reshaped() = values.segment(at, l.weight.size());
