@@ -12,6 +12,7 @@
 #include <wonder/concepts/world_model.hpp>
 #include <wonder/config.hpp>
 #include <wonder/core/bits.hpp>
+#include <wonder/core/file_read.hpp>
 #include <wonder/core/graph.hpp>
 #include <wonder/core/ids.hpp>
 #include <wonder/core/ordering.hpp>

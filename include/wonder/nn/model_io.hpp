@@ -29,7 +29,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <span>
 #include <string>
@@ -39,6 +38,7 @@
 
 #include <Eigen/Core>
 
+#include <wonder/core/file_read.hpp>
 #include <wonder/error.hpp>
 #include <wonder/nn/mlp.hpp>
 
@@ -378,15 +378,14 @@ inline void save_models(const std::filesystem::path& path,
 //! Reads the model file at `path`; throws wonder::Error (io_error when it cannot be read,
 //! parse_error when it is not a valid file of a version this build reads).
 [[nodiscard]] inline ModelFile load_model_file(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) {
         wonder::detail::fail(ErrorCode::io_error, "cannot open model file ", path.string());
     }
-    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    if (in.bad()) {
-        wonder::detail::fail(ErrorCode::io_error, "reading model file ", path.string(), " failed");
-    }
-    return decode_model_file(bytes, path.string());
+    probe.close();
+    // The shipped bundles are ~1 MB; 256 MiB leaves room for much larger networks and stops a
+    // path to a device or an endless pipe.
+    return decode_model_file(read_whole_file(path, std::size_t{256} << 20U), path.string());
 }
 
 //! The networks of the model file at `path` (load_model_file without the metadata).

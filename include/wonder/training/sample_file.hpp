@@ -36,10 +36,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
+#include <wonder/core/file_read.hpp>
 #include <wonder/core/ids.hpp>
 #include <wonder/error.hpp>
 #include <wonder/physics/metrics.hpp>
@@ -311,12 +311,12 @@ inline void save_samples(const SampleSet& set, const std::filesystem::path& path
 
 //! Reads a sample set (file comment); throws wonder::Error naming the file.
 [[nodiscard]] inline SampleSet load_samples(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) {
         wonder::detail::fail(ErrorCode::io_error, "cannot open sample file ", path.string());
     }
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    return decode_samples(bytes, path.string());
+    probe.close();
+    return decode_samples(read_whole_file(path), path.string());
 }
 
 }  // namespace wonder::training

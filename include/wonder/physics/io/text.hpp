@@ -11,35 +11,23 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include <wonder/core/file_read.hpp>
 #include <wonder/error.hpp>
 
 namespace wonder::physics {
 
 namespace detail {
 
-//! Reads a whole file; io_error naming it when it cannot be opened or read.
+//! Reads a whole file; io_error naming it when it cannot be opened or read, or is longer than
+//! the 1 GiB limit of core/file_read.hpp (a scene that names /dev/zero).
 inline std::string read_file(const std::filesystem::path& path) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) {
-        wonder::detail::fail(ErrorCode::io_error, path.string(), ": is a directory, not a file");
-    }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        wonder::detail::fail(ErrorCode::io_error, path.string(), ": cannot open for reading");
-    }
-    std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) {
-        wonder::detail::fail(ErrorCode::io_error, path.string(), ": read failed");
-    }
-    return data;
+    return wonder::read_whole_file(path);
 }
 
 //! Parses a whole string_view as a finite double (leading/trailing spaces not allowed).
