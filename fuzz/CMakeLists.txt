@@ -33,9 +33,15 @@ find_package(yaml-cpp CONFIG REQUIRED)
 wonder_fuzzer(dcop LIBS yaml-cpp)
 target_include_directories(wonder_fuzz_dcop PRIVATE "${PROJECT_SOURCE_DIR}/examples/dcop")
 if(TARGET wonder::nn)
-  # On wonder::nn: the harness, which holds load_bundle, needs GCC (model.fuzz.cpp).
+  # On wonder::nn alone: the calls of harness::load_bundle without the simulator (model.fuzz.cpp).
   wonder_fuzzer(model LIBS wonder::nn)
   # Not a fuzzer: writes the model target's small seeds (fuzz/corpus/model/).
   add_executable(wonder_fuzz_model_seeds model_seeds.cpp)
   target_link_libraries(wonder_fuzz_model_seeds PRIVATE wonder::nn wonder_project_settings)
+endif()
+if(TARGET wonder::training)
+  wonder_fuzzer(samples LIBS wonder::training)
+  # Not a fuzzer: writes the samples target's small seeds (fuzz/corpus/samples/).
+  add_executable(wonder_fuzz_sample_seeds sample_seeds.cpp)
+  target_link_libraries(wonder_fuzz_sample_seeds PRIVATE wonder::training wonder_project_settings)
 endif()

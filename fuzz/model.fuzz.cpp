@@ -1,8 +1,8 @@
 // libFuzzer target: model files (nn/model_io.hpp). `wonder run/eval/recall` read .wnn files with
 // harness::load_bundle (apps/wonder/common.hpp load_learned): nn::load_model_file, then the
-// JEPA world model and, when the file has one, the election actor its networks must form. The
-// harness does not compile with clang (physics/metrics.hpp uses GCC's __builtin_shuffle), so
-// this target makes the same calls on wonder::nn directly.
+// JEPA world model and, when the file has one, the election actor its networks must form. This
+// target makes the same calls on wonder::nn directly, without the harness's simulator
+// dependencies (Embree, the radio field), so it builds and runs faster.
 //
 // A random mutation almost never keeps the trailing FNV-1a hash right, which would stop every
 // input at the checksum; so the target writes the right hash into the last 8 bytes first,

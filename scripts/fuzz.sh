@@ -5,7 +5,7 @@
 #   bash scripts/fuzz.sh                  every target for 10^6 executions (capped at 30 min)
 #   bash scripts/fuzz.sh [options] ply obj   only these targets
 # Options: --runs N, --seconds N (the time cap per target), --short (= --runs -1 --seconds 5: no run limit).
-# Targets: codec geojson ply obj mitsuba dcop model.
+# Targets: codec geojson ply obj mitsuba dcop model samples.
 # Each target grows its corpus in <build>/corpus/<target>, starting from the seeds in
 # fuzz/corpus/<target> and the repository's data/; a crashing input lands in <build>/artifacts/
 # and the script exits 1 after the other targets ran. A summary line per target goes to stdout
@@ -29,7 +29,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(codec geojson ply obj mitsuba dcop model)
+  targets=(codec geojson ply obj mitsuba dcop model samples)
 fi
 bash "$root/scripts/install-deps.sh" --fuzz
 cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++-16 -DCMAKE_BUILD_TYPE=Release \
