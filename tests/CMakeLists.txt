@@ -23,8 +23,10 @@ function(wonder_test_suite dir)
   target_compile_definitions(${target} PRIVATE
     WONDER_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     WONDER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  # Every header must also compile alone; building the tests builds that check too.
-  if(TARGET all_verify_interface_header_sets)
+  # Every header must also compile alone; building the tests builds that check too. (CMake
+  # creates all_verify_interface_header_sets only when it generates the build, so an
+  # if(TARGET ...) test here is always false: name it unconditionally.)
+  if(CMAKE_VERIFY_INTERFACE_HEADER_SETS)
     add_dependencies(${target} all_verify_interface_header_sets)
   endif()
   # A ctest entry whose doctest run executes no case fails: a name that doctest_discover_tests
