@@ -52,9 +52,12 @@ extra_seeds() {
 # Input length cap per target (libFuzzer's -max_len; 0 lets it pick the largest seed). The OSM
 # export seed is 96 KB, which made libFuzzer mutate inputs of up to 96 KB at ~150 executions/s;
 # 16 KB still holds dozens of buildings and runs at ~2000/s (seeds beyond it are truncated).
+# The Etoile meshes (up to 25 KB) did the same to ply and obj: 8 KB still holds a few hundred
+# vertices in every encoding.
 max_len() {
   case "$1" in
     geojson) echo 16384 ;;
+    ply | obj) echo 8192 ;;
     *) echo 0 ;;
   esac
 }
