@@ -322,6 +322,9 @@ private:
         if (n > in_.size() - at_) {
             fail(ErrorCode::invalid_input, "rollout bytes: cut short at byte ", at_);
         }
+        if (n == 0) {
+            return;  // an empty vector's data() may be null, and memcpy's pointers must not be
+        }
         std::memcpy(to, in_.data() + at_, n);
         at_ += n;
     }

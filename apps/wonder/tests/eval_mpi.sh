@@ -9,7 +9,12 @@ set -euo pipefail
 wonder=$1
 out=$2
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-mpi=("${3:-mpirun}" --oversubscribe)
+# Open MPI leaks at MPI_Finalize inside its dlopen'ed components, which LeakSanitizer cannot name
+# (no suppression can match them), so under scripts/sanitize.sh the mpirun ranks run without leak
+# checks; ASan's other checks and UBSan stay on, and the same commands run without mpirun, with
+# leak checks, in this script and the other cli tests.
+no_mpi_leak_check="ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
+mpi=(env "$no_mpi_leak_check" "${3:-mpirun}" --oversubscribe)
 files=(table.json table.md table.csv episodes.csv episodes.jsonl)
 rm -rf "$out"
 mkdir -p "$out"

@@ -10,6 +10,11 @@ out=$2
 mpirun=${3:-}
 models=${4:-}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Open MPI leaks at MPI_Finalize inside its dlopen'ed components, which LeakSanitizer cannot name
+# (no suppression can match them), so under scripts/sanitize.sh the mpirun ranks run without leak
+# checks; ASan's other checks and UBSan stay on, and the same commands run without mpirun, with
+# leak checks, in this script and the other cli tests.
+no_mpi_leak_check="ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 rm -rf "$out"
 mkdir -p "$out"
 fail() {
@@ -63,7 +68,7 @@ check() {
     fail "$name: --resume of another sweep: $(cat "$d/bad.err")"
   if [ -n "$mpirun" ]; then
     for p in 1 2 3; do
-      timeout 300 "$mpirun" --oversubscribe -n "$p" "$wonder" "${cmd[@]}" --out "$d/mpi$p" \
+      timeout 300 env "$no_mpi_leak_check" "$mpirun" --oversubscribe -n "$p" "$wonder" "${cmd[@]}" --out "$d/mpi$p" \
         > /dev/null 2>&1 || fail "$name: mpirun -n $p failed"
       same "$d/whole" "$d/mpi$p" "${list[@]}" items.jsonl
       if ls "$d/mpi$p" | grep -q rank-; then

@@ -9,6 +9,11 @@ wonder=$1
 out=$2
 mpirun=$3
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Open MPI leaks at MPI_Finalize inside its dlopen'ed components, which LeakSanitizer cannot name
+# (no suppression can match them), so under scripts/sanitize.sh the mpirun ranks run without leak
+# checks; ASan's other checks and UBSan stay on, and the same commands run without mpirun, with
+# leak checks, in this script and the other cli tests.
+no_mpi_leak_check="ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 rm -rf "$out"
 mkdir -p "$out"
 # 3 labelling episodes, 3 rollouts a PPO update and 2 fresh-label episodes: every P of 2 and 3
@@ -18,7 +23,7 @@ tiny=(train --train-scenes 2 --val-scenes 1 --size 200 --uavs 4 --warmup 5 --ste
   --refine-epochs 1 --jobs 1 -q)
 "$wonder" "${tiny[@]}" --out "$out/alone" > /dev/null
 for p in 1 2 3; do
-  timeout 600 "$mpirun" --oversubscribe -n "$p" "$wonder" "${tiny[@]}" --out "$out/mpi$p" \
+  timeout 600 env "$no_mpi_leak_check" "$mpirun" --oversubscribe -n "$p" "$wonder" "${tiny[@]}" --out "$out/mpi$p" \
     > "$out/mpi$p.log" 2>&1 || { cat "$out/mpi$p.log"; echo "FAIL: mpirun -n $p failed"; exit 1; }
   for f in world.wnn wonder-stage2.wnn wonder.wnn; do
     cmp -s "$out/alone/$f" "$out/mpi$p/$f" || { echo "FAIL: $out/mpi$p/$f differs"; exit 1; }
