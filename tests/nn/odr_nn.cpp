@@ -8,5 +8,6 @@
 #include <wonder/nn/mappo_mlp.hpp>
 #include <wonder/nn/mlp.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/nn/ppo.hpp>
 #include <wonder/nn/value_loss.hpp>
 #include <wonder/nn/value_norm.hpp>

@@ -1,7 +1,7 @@
 //! @file election_actor.hpp
 //! @brief The learned election of `app:election_loss`: an actor over the pool's proposals plus
-//! End, a centralised critic, the PPO objective with its gradients, generalised advantage
-//! estimation, and the Policy that elects with the actor.
+//! End, a centralised critic, the PPO objective with its gradients, and the Policy that elects
+//! with the actor.
 //!
 //! Actor: every proposal k of the pool gets a logit phi(x_k) from its features x_k
 //! (election_features: the transmitted score in units of 0.01, the round as a fraction of R, log(1
@@ -13,7 +13,8 @@
 //! batch of decisions d with action a_d, old log-probability, advantage A_d and return R_d:
 //!   L = mean_d[ -min(rho_d A_d, clip(rho_d, 1 - eps, 1 + eps) A_d) ]
 //!     - c_ent mean_d H(pi_d) + c_v mean_d Huber(V(s_d) - R_d),  rho_d = pi(a_d) / pi_old(a_d).
-//! The reward the trainer feeds GAE is the balanced-score improvement minus
+//! The surrogate and entropy terms and generalised advantage estimation are ppo.hpp's, shared
+//! with MAPPO's actor. The reward the trainer feeds GAE is the balanced-score improvement minus
 //! lambda_c (1 - C), lambda_c = 1 (election_reward). Gradients are checked against finite
 //! differences in tests/nn/election_actor.test.cpp.
 #ifndef WONDER_NN_ELECTION_ACTOR_HPP
@@ -35,6 +36,7 @@
 #include <wonder/nn/losses.hpp>
 #include <wonder/nn/mlp.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/nn/ppo.hpp>
 
 namespace wonder::nn {
 
@@ -79,31 +81,6 @@ template <class Trajectory>
                                             double connectivity_after,
                                             double lambda_c = 1.0) noexcept {
     return (score_after - score_before) - lambda_c * (1.0 - connectivity_after);
-}
-
-//! Generalised advantage estimation over one episode of T steps: values has T + 1 entries (the
-//! last is the bootstrap value, 0 at a terminal state). Returns the advantages; the critic's
-//! targets are advantages + values[0..T).
-[[nodiscard]] inline std::vector<double> generalised_advantages(std::span<const double> rewards,
-                                                                std::span<const double> values,
-                                                                double gamma,
-                                                                double lambda) {
-    if (values.size() != rewards.size() + 1) {
-        wonder::detail::fail(ErrorCode::invalid_argument, "GAE: ", rewards.size(), " rewards need ",
-                             rewards.size() + 1, " values, got ", values.size());
-    }
-    if (!(gamma >= 0.0 && gamma <= 1.0) || !(lambda >= 0.0 && lambda <= 1.0)) {
-        wonder::detail::fail(ErrorCode::invalid_argument, "GAE: gamma ", gamma, ", lambda ", lambda,
-                             " (need values in [0, 1])");
-    }
-    std::vector<double> advantages(rewards.size());
-    double running = 0.0;
-    for (std::size_t t = rewards.size(); t-- > 0;) {
-        const double delta = rewards[t] + gamma * values[t + 1] - values[t];
-        running = delta + gamma * lambda * running;
-        advantages[t] = running;
-    }
-    return advantages;
 }
 
 //! Constants of the PPO objective (SPEC §3).
@@ -214,31 +191,14 @@ public:
             Eigen::VectorXd l(k + 1);
             l.head(k) = proposal_.forward(s.features, proposal_cache).row(0).transpose();
             l(k) = end_.forward(s.features.rowwise().mean(), end_cache)(0, 0);
-            const double top = l.maxCoeff();
-            const Eigen::ArrayXd e = (l.array() - top).exp();
-            const double lse = top + std::log(e.sum());
-            const Eigen::VectorXd p = (e / e.sum()).matrix();
-            const Eigen::VectorXd log_p = (l.array() - lse).matrix();
-            const double ratio = std::exp(log_p(s.action) - s.old_log_prob);
-            const double a = s.advantage;
-            const double clipped = std::clamp(ratio, 1.0 - params.clip, 1.0 + params.clip);
-            const bool clip_active = ratio * a > clipped * a;  // min picks the clipped branch
-            out.policy += -std::min(ratio * a, clipped * a) / n;
-            out.clipped_fraction += (clip_active ? 1.0 : 0.0) / n;
-            const double entropy = -(p.array() * log_p.array()).sum();
-            out.entropy += -params.entropy_coefficient * entropy / n;
-
             Eigen::VectorXd d_logits = Eigen::VectorXd::Zero(k + 1);
+            const PpoSurrogate term = ppo_surrogate(l, s.action, s.old_log_prob, s.advantage,
+                                                    params.clip, params.entropy_coefficient, n,
+                                                    grads != nullptr ? &d_logits : nullptr);
+            out.policy += term.policy;
+            out.clipped_fraction += (term.clipped ? 1.0 : 0.0) / n;
+            out.entropy += term.entropy;
             if (grads != nullptr) {
-                if (!clip_active) {
-                    // d(-rho A)/dl = -A rho (onehot(a) - p).
-                    Eigen::VectorXd onehot = Eigen::VectorXd::Zero(k + 1);
-                    onehot(s.action) = 1.0;
-                    d_logits += (-a * ratio / n) * (onehot - p);
-                }
-                // d(-c H)/dl_j = c p_j (log p_j + H).
-                d_logits += (params.entropy_coefficient / n) *
-                            (p.array() * (log_p.array() + entropy)).matrix();
                 (void)proposal_.backward(proposal_cache, d_logits.head(k).transpose(),
                                          grads->proposal);
                 (void)end_.backward(end_cache, Eigen::MatrixXd::Constant(1, 1, d_logits(k)),
