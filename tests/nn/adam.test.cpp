@@ -3,6 +3,7 @@
 // (tiny, < 1 s).
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include <doctest/doctest.h>
 
@@ -104,4 +105,37 @@ TEST_CASE("an MLP trained with Adam and the Huber loss fits sin on [-pi, pi]") {
     CAPTURE(final_loss);
     CHECK(final_loss < 1e-3);
     CHECK(final_loss < initial / 50.0);
+}
+
+TEST_CASE("Adam resumed from its saved moments and step count continues bit for bit") {
+    const std::uint64_t seed = derive_seed(71, 1);
+    CAPTURE(seed);
+    Rng rng(seed);
+    const AdamParams params{.learning_rate = 1e-2, .epsilon = 1e-5};
+    Adam whole(4, params);
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(4);
+    std::vector<Eigen::VectorXd> grads;
+    for (int i = 0; i < 6; ++i) {
+        Eigen::VectorXd g(4);
+        for (Eigen::Index j = 0; j < 4; ++j) {
+            g(j) = 2.0 * rng.uniform() - 1.0;
+        }
+        grads.push_back(g);
+    }
+    for (int i = 0; i < 3; ++i) {
+        whole.step(a, grads[static_cast<std::size_t>(i)]);
+    }
+    Adam resumed(params, whole.first_moment(), whole.second_moment(), whole.steps());
+    Eigen::VectorXd b = a;
+    for (int i = 3; i < 6; ++i) {
+        whole.step(a, grads[static_cast<std::size_t>(i)]);
+        resumed.step(b, grads[static_cast<std::size_t>(i)]);
+    }
+    CHECK(a == b);
+    CHECK(resumed.steps() == 6);
+    CHECK_THROWS_WITH_AS(Adam(params, Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(4), 1),
+                         doctest::Contains("Adam state of 3 and 4 moments"), Error);
+    CHECK_THROWS_WITH_AS(
+        Adam(params, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, -1.0), 1),
+        doctest::Contains("second moment >= 0"), Error);
 }

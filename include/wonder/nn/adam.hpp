@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -71,6 +72,27 @@ public:
         v_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(parameters));
     }
 
+    //! An optimiser resumed from saved state (first_moment(), second_moment(), steps() of
+    //! another), so a resumed training continues as if it had not stopped. Throws on moments of
+    //! different lengths, non-finite moments or a negative second moment.
+    Adam(AdamParams params,
+         Eigen::VectorXd first_moment,
+         Eigen::VectorXd second_moment,
+         std::uint64_t steps)
+        : params_(params),
+          m_(std::move(first_moment)),
+          v_(std::move(second_moment)),
+          steps_(steps) {
+        params_.validate();
+        if (m_.size() != v_.size() || !m_.allFinite() || !v_.allFinite() ||
+            (v_.size() > 0 && v_.minCoeff() < 0.0)) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "Adam state of ", m_.size(), " and ",
+                                 v_.size(),
+                                 " moments (need equal lengths, finite values, a second moment "
+                                 ">= 0)");
+        }
+    }
+
     //! One update of theta with gradient g (same length as the optimiser). A non-finite
     //! gradient throws and leaves theta and the state unchanged.
     void step(Eigen::VectorXd& theta, const Eigen::VectorXd& g) {
@@ -99,6 +121,10 @@ public:
     }
 
     [[nodiscard]] std::uint64_t steps() const noexcept { return steps_; }
+    //! The first moment estimate m (saved to resume).
+    [[nodiscard]] const Eigen::VectorXd& first_moment() const noexcept { return m_; }
+    //! The second moment estimate v (saved to resume).
+    [[nodiscard]] const Eigen::VectorXd& second_moment() const noexcept { return v_; }
     [[nodiscard]] const AdamParams& params() const noexcept { return params_; }
 
 private:
