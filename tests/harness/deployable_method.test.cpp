@@ -1,6 +1,7 @@
 // Deployable methods in episodes: the learned planner behind the link guard keeps C = 1 at every
-// synchronisation state without evaluating a plan, and its decisions do not change when the
-// simulator's radio field does (other reflection settings) for the same states.
+// synchronisation state without evaluating a plan, and its decisions (and those of
+// stacca-learned and mappo) do not change when the simulator's radio field does (other
+// reflection settings) for the same states.
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -170,6 +171,71 @@ TEST_CASE("a deployable method decides the same when only the radio field change
         const swarm::Decision db = pb.decide(b, ctx);
         CHECK(da.plan == db.plan);
     }
+}
+
+TEST_CASE("mappo decides the same when only the radio field changes, and runs in episodes") {
+    const std::uint64_t seed = derive_seed(81, 4);
+    CAPTURE(seed);
+    swarm::RadioEnvironmentParams other = small_params();
+    other.a2g.propagation.wall_reflections = false;
+    other.a2g.propagation.materials = physics::MaterialModel::itu;  // Fresnel ground
+    swarm::RadioEnvironment a(small_scene(3), small_params());
+    swarm::RadioEnvironment b(small_scene(3), other);
+    // An actor with an output layer of order one, so its choices are not all near ties.
+    nn::MappoActor init(onboard::deployment_input_size, seed);
+    nn::MappoMlpParameters p = init.network().params();
+    p.output.weight *= 100.0;
+    MappoBundle bundle;
+    bundle.actor = std::make_shared<const nn::MappoActor>(
+        nn::MappoActor(nn::MappoMlp(init.network().shape(), p)));
+    LearnedMappoMethod ma(bundle);
+    LearnedMappoMethod mb(bundle);
+    Rng rng(seed);
+    std::size_t moved = 0;
+    std::size_t fields_differ = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+        const auto points = random_feasible(a.lattice(), 6, rng);
+        a.set_positions(points);
+        b.set_positions(points);
+        fields_differ += a.metrics().score != b.metrics().score ? 1 : 0;
+        swarm::DecisionContext ctx;
+        ctx.seed = derive_seed(seed, trial);
+        const swarm::Decision da = ma.decide(a, ctx);
+        const swarm::Decision db = mb.decide(b, ctx);
+        CHECK(da.plan == db.plan);
+        CHECK(da.steps == db.steps);
+        CHECK(da.stats.bits == 0);
+        CHECK(db.stats.bits == 0);
+        CHECK_FALSE(da.stats.negotiated);
+        CHECK(da.stats.evaluations == 0);
+        moved += da.stats.moved;
+    }
+    CHECK(fields_differ == 6);  // the truth really changed
+    CHECK(moved > 0);           // and the decisions were not trivially empty
+    // Through the registry, in an episode: registered only when its file is given.
+    swarm::MethodRegistry registry = swarm::builtin_methods();
+    add_learned_methods(registry, LearnedModelFiles{});
+    CHECK_FALSE(registry.contains("mappo"));
+    LearnedModelFiles files;
+    files.mappo = bundle;
+    add_learned_methods(registry, files);
+    REQUIRE(registry.contains("mappo"));
+    swarm::EpisodeConfig config;
+    config.uavs = 5;
+    config.warmup_steps = 5;
+    config.method_steps = 10;
+    config.seed = 1;
+    swarm::RadioEnvironment env(small_scene(3), small_params());
+    const auto result = swarm::run_episode(env, registry, "mappo", config);
+    std::size_t decisions = 0;
+    for (const auto& s : result.steps) {
+        if (s.decision) {
+            ++decisions;
+            CHECK_FALSE(s.stats.negotiated);
+            CHECK(s.stats.evaluations == 0);
+        }
+    }
+    CHECK(decisions == 2);  // 10 method steps, H = 5
 }
 
 TEST_CASE("fingerprints name what differs") {

@@ -1,5 +1,6 @@
-// Model bundles: what save_bundle writes, load_bundle reads back, and a file whose election was
-// trained on other features is refused instead of being fed scores on another scale.
+// Model bundles: what save_bundle (and save_mappo_bundle) writes, load_bundle reads back, and a
+// file whose election was trained on other features is refused instead of being fed scores on
+// another scale.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -57,6 +58,37 @@ TEST_CASE("a bundle whose election saw other features is refused, naming the fil
                          Error);
     nn::save_models(path, nets, {{std::string(election_features_key), "score"}});
     CHECK_THROWS_WITH_AS((void)load_bundle(path), doctest::Contains("other features (score;"),
+                         Error);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("a MAPPO file round-trips its actor and critic, and other files are refused by name") {
+    const nn::MappoActor actor(onboard::deployment_input_size, 31);
+    const nn::MappoCritic critic(4, onboard::observation_size, 32);
+    const auto path = temp_file("mappo");
+    save_mappo_bundle(path, actor, &critic, {{"seed", "0"}});
+    const MappoBundle b = load_mappo_bundle(path);
+    REQUIRE(b.actor != nullptr);
+    REQUIRE(b.critic != nullptr);
+    CHECK(b.actor->network().parameters() == actor.network().parameters());
+    CHECK(b.critic->network().parameters() == critic.network().parameters());
+    CHECK(b.critic->agents() == 4);
+    CHECK(b.metadata.at("seed") == "0");
+    CHECK(b.metadata.at(std::string(mappo_agents_key)) == "4");
+    // The actor alone.
+    save_mappo_bundle(path, actor, nullptr, {});
+    CHECK(load_mappo_bundle(path).critic == nullptr);
+    // A WONDER bundle is not a MAPPO file, and an actor of another input width is refused.
+    const nn::JepaWorldModel world(
+        nn::JepaShape{.feature_dim = onboard::deployment_input_size, .latent_dim = 8, .hidden = 16},
+        21);
+    save_bundle(path, world, nullptr, {});
+    CHECK_THROWS_WITH_AS((void)load_mappo_bundle(path),
+                         doctest::Contains("not a MAPPO model of this build's input"), Error);
+    save_mappo_bundle(path, nn::MappoActor(12, 1), nullptr, {});
+    CHECK_THROWS_WITH_AS((void)load_mappo_bundle(path),
+                         doctest::Contains("its actor takes 12 features"), Error);
+    CHECK_THROWS_WITH_AS((void)load_mappo_bundle(path), doctest::Contains(path.string().c_str()),
                          Error);
     std::filesystem::remove(path);
 }

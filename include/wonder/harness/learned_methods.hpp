@@ -9,11 +9,14 @@
 //! | `wonder-no-alternating` | stage 1 JEPA (`wonder-stage2.wnn`) | PPO actor after stage 2 | R |
 //! | `wonder-r1` | as `wonder` | as `wonder` | 1 |
 //! | `stacca-learned` | as `wonder` | none: each UAV its own best, all together | - |
+//! | `mappo` | none: MAPPO's actor (`mappo.wnn`) | none: each UAV its most probable candidate | - |
 //! Every one is deployable: it runs an on-board planner through harness::DeployableMethod (the
 //! WONDER rows onboard/planner.hpp behind the link guard; `stacca-learned`
-//! onboard/parallel_planner.hpp, the baseline of issue 13, without a guard). A model file is a
-//! bundle: the four JEPA networks, the election's networks when it was trained, and metadata
-//! (fingerprint.hpp).
+//! onboard/parallel_planner.hpp, the baseline of issue 13, without a guard; `mappo`
+//! onboard/mappo_planner.hpp, also without one). A WONDER model file is a bundle: the four JEPA
+//! networks, the election's networks when it was trained, and metadata (fingerprint.hpp). A
+//! MAPPO file holds its actor, the centralised critic when training left it there (the method
+//! does not load it), and metadata.
 #ifndef WONDER_HARNESS_LEARNED_METHODS_HPP
 #define WONDER_HARNESS_LEARNED_METHODS_HPP
 
@@ -30,7 +33,9 @@
 #include <wonder/harness/deployable_method.hpp>
 #include <wonder/nn/election_actor.hpp>
 #include <wonder/nn/jepa.hpp>
+#include <wonder/nn/mappo_actor.hpp>
 #include <wonder/nn/model_io.hpp>
+#include <wonder/onboard/mappo_planner.hpp>
 #include <wonder/onboard/parallel_planner.hpp>
 #include <wonder/onboard/planner.hpp>
 #include <wonder/onboard/world_model.hpp>
@@ -162,6 +167,116 @@ private:
     DeployableMethod<Planner> method_;
 };
 
+//! What a MAPPO model file holds: the actor the method runs, and the critic training keeps
+//! beside it (null when the file has none, e.g. an actor exported alone).
+struct MappoBundle {
+    std::shared_ptr<const nn::MappoActor> actor;
+    std::shared_ptr<const nn::MappoCritic> critic;
+    nn::ModelMetadata metadata;
+};
+
+//! The metadata entry that says what a MAPPO actor's input is; a file with another (or none)
+//! is refused rather than fed inputs it was not trained on. "mappo agents" records the swarm
+//! size of the critic.
+inline constexpr std::string_view mappo_features_key = "mappo features";
+inline constexpr std::string_view mappo_features_value =
+    "onboard deployment input (225), empty context";
+inline constexpr std::string_view mappo_agents_key = "mappo agents";
+
+//! Reads a MAPPO file; throws wonder::Error naming the file when it is not one.
+[[nodiscard]] inline MappoBundle load_mappo_bundle(const std::filesystem::path& path) {
+    nn::ModelFile file = nn::load_model_file(path);
+    MappoBundle b;
+    try {
+        const auto it = file.metadata.find(std::string(mappo_features_key));
+        if (it == file.metadata.end() || it->second != mappo_features_value) {
+            wonder::detail::fail(
+                ErrorCode::parse_error, "not a MAPPO model of this build's input (",
+                it == file.metadata.end() ? std::string("no \"mappo features\"") : it->second,
+                "; this build: ", mappo_features_value, ")");
+        }
+        b.actor =
+            std::make_shared<const nn::MappoActor>(nn::MappoActor::from_networks(file.networks));
+        if (b.actor->input_size() != onboard::deployment_input_size) {
+            wonder::detail::fail(ErrorCode::parse_error, "its actor takes ", b.actor->input_size(),
+                                 " features (need ", onboard::deployment_input_size, ")");
+        }
+        const auto agents = file.metadata.find(std::string(mappo_agents_key));
+        bool has_critic = false;
+        for (const auto& n : file.networks) {
+            has_critic = has_critic || n.name == "mappo.critic";
+        }
+        if (has_critic) {
+            if (agents == file.metadata.end()) {
+                wonder::detail::fail(ErrorCode::parse_error, "it has a critic but no \"",
+                                     mappo_agents_key, "\" entry");
+            }
+            std::size_t n = 0;
+            for (const char c : agents->second) {
+                if (c < '0' || c > '9' || n > 100000 || agents->second.size() > 6) {
+                    wonder::detail::fail(ErrorCode::parse_error, "\"", mappo_agents_key, "\" is \"",
+                                         agents->second, "\"");
+                }
+                n = 10 * n + static_cast<std::size_t>(c - '0');
+            }
+            b.critic = std::make_shared<const nn::MappoCritic>(
+                nn::MappoCritic::from_networks(file.networks, n));
+        }
+    } catch (const Error& e) {
+        wonder::detail::fail(ErrorCode::parse_error, path.string(), ": ", e.what());
+    }
+    b.metadata = std::move(file.metadata);
+    return b;
+}
+
+//! Writes a MAPPO file: the actor, the critic when given, and `metadata` plus the entries
+//! load_mappo_bundle checks.
+inline void save_mappo_bundle(const std::filesystem::path& path,
+                              const nn::MappoActor& actor,
+                              const nn::MappoCritic* critic,
+                              const nn::ModelMetadata& metadata) {
+    std::vector<nn::NamedMlp> nets = actor.named_networks();
+    nn::ModelMetadata meta = metadata;
+    meta[std::string(mappo_features_key)] = std::string(mappo_features_value);
+    if (critic != nullptr) {
+        for (auto& n : critic->named_networks()) {
+            nets.push_back(std::move(n));
+        }
+        meta[std::string(mappo_agents_key)] = std::to_string(critic->agents());
+    }
+    nn::save_models(path, nets, meta);
+}
+
+//! `mappo`: MAPPO's deployable policy (onboard/mappo_planner.hpp): each UAV its most probable
+//! candidate by the shared actor from its own on-board input, all applied together; no
+//! negotiation, no messages, no guard.
+class LearnedMappoMethod final : public swarm::Method {
+public:
+    explicit LearnedMappoMethod(MappoBundle bundle)
+        : bundle_(std::move(bundle)), method_(make_planner(bundle_)) {}
+
+    LearnedMappoMethod(const LearnedMappoMethod&) = delete;
+    LearnedMappoMethod& operator=(const LearnedMappoMethod&) = delete;
+
+    [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
+                                         const swarm::DecisionContext& ctx) override {
+        swarm::Decision d = method_.decide(env, ctx);
+        d.stats.negotiated = false;  // each UAV decides alone
+        return d;
+    }
+
+private:
+    static std::unique_ptr<onboard::MappoPlanner> make_planner(const MappoBundle& b) {
+        if (!b.actor) {
+            wonder::detail::fail(ErrorCode::invalid_argument, "mappo needs a trained actor");
+        }
+        return std::make_unique<onboard::MappoPlanner>(*b.actor, false);
+    }
+
+    MappoBundle bundle_;  // owns the actor the planner points to
+    DeployableMethod<onboard::MappoPlanner> method_;
+};
+
 //! The election of a bundle: its actor, greedy (the most probable action).
 [[nodiscard]] inline nn::LearnedElection election_of(const LearnedBundle& b, const char* name) {
     if (!b.election) {
@@ -176,6 +291,7 @@ struct LearnedModelFiles {
     std::optional<LearnedBundle> wonder;          //!< wonder, wonder-no-election, wonder-r1
     std::optional<LearnedBundle> stage2;          //!< wonder-no-alternating
     std::optional<LearnedBundle> direct_ranking;  //!< wonder-dr
+    std::optional<MappoBundle> mappo;             //!< mappo
 };
 
 //! Registers the methods of the table above whose model files are present; a file without
@@ -221,6 +337,15 @@ inline void add_learned_methods(swarm::MethodRegistry& registry, const LearnedMo
     if (files.stage2) {
         add("wonder-no-alternating", "WONDER w/o alternating update: stage 1 and 2 only",
             *files.stage2, true, std::nullopt);
+    }
+    if (files.mappo) {
+        registry.add(
+            "mappo",
+            "MAPPO: one shared policy, each UAV's most probable H-step trajectory from "
+            "its own on-board input, all applied together; no messages, deployable",
+            [b = *files.mappo](const swarm::MethodOptions&) -> std::unique_ptr<swarm::Method> {
+                return std::make_unique<LearnedMappoMethod>(b);
+            });
     }
     if (files.direct_ranking) {
         add("wonder-dr", "WONDER w/o JEPA: the direct-ranking world model (no alignment loss)",

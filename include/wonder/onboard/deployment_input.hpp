@@ -34,6 +34,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include <wonder/core/ids.hpp>
 #include <wonder/core/proposal.hpp>
 #include <wonder/error.hpp>
@@ -225,6 +227,43 @@ private:
     std::size_t commits_ = 0;
     std::size_t strangers_ = 0;
 };
+
+//! The deployment inputs of every candidate of one UAV under one context, one column each
+//! (deployment_input_size x candidates.size(), in double precision): what the double-precision
+//! networks read (LearnedWorldModel::inputs, MAPPO's actor). Each candidate's endpoint is the
+//! UAV's point plus the trajectory's displacement. `observation` is local_observation(uav,
+//! params), passed by a caller that needs it too.
+[[nodiscard]] inline Eigen::MatrixXd deployment_inputs(
+    const UavView& uav,
+    std::span<const swarm::Trajectory> candidates,
+    std::span<const Commit<swarm::Trajectory>> context,
+    const ObservationParams& params,
+    const LocalObservation& observation) {
+    Eigen::MatrixXd x(static_cast<Eigen::Index>(deployment_input_size),
+                      static_cast<Eigen::Index>(candidates.size()));
+    if (candidates.empty()) {
+        return x;
+    }
+    const DeploymentInput input(uav, context, params, observation);
+    std::vector<float> column(deployment_input_size);
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+        const auto d = candidates[c].displacement();
+        input.write(candidates[c], {uav.point.ix + d[0], uav.point.iy + d[1]}, column);
+        for (std::size_t f = 0; f < deployment_input_size; ++f) {
+            x(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c)) = column[f];
+        }
+    }
+    return x;
+}
+
+//! The same, computing o_i.
+[[nodiscard]] inline Eigen::MatrixXd deployment_inputs(
+    const UavView& uav,
+    std::span<const swarm::Trajectory> candidates,
+    std::span<const Commit<swarm::Trajectory>> context,
+    const ObservationParams& params = {}) {
+    return deployment_inputs(uav, candidates, context, params, local_observation(uav, params));
+}
 
 }  // namespace wonder::onboard
 

@@ -135,23 +135,7 @@ public:
     //! The deployment inputs of every candidate of the view under the context, one column each.
     [[nodiscard]] Eigen::MatrixXd inputs(const AgentView<OnboardEnvironment>& view,
                                          std::span<const Commit<swarm::Trajectory>> context) const {
-        const UavView& uav = checked(view);
-        const std::size_t k = view.candidates.size();
-        Eigen::MatrixXd x(static_cast<Eigen::Index>(deployment_input_size),
-                          static_cast<Eigen::Index>(k));
-        if (k == 0) {
-            return x;
-        }
-        const DeploymentInput input(uav, context, params_);
-        std::vector<float> column(deployment_input_size);
-        for (std::size_t c = 0; c < k; ++c) {
-            const auto d = view.candidates[c].displacement();
-            input.write(view.candidates[c], {uav.point.ix + d[0], uav.point.iy + d[1]}, column);
-            for (std::size_t f = 0; f < deployment_input_size; ++f) {
-                x(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c)) = column[f];
-            }
-        }
-        return x;
+        return deployment_inputs(checked(view), view.candidates, context, params_);
     }
 
     //! Fills scores, latents and predicted metric changes of every candidate of view.agent
