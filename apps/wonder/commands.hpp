@@ -46,8 +46,9 @@ SweepOutputs write_recall_outputs(
 #endif
 
 #ifdef WONDER_HAVE_LEARNED
-Command add_train_command(CLI::App& app);   // train.cpp
-Command add_recall_command(CLI::App& app);  // recall.cpp
+Command add_train_command(CLI::App& app);        // train.cpp
+Command add_train_mappo_command(CLI::App& app);  // train.cpp
+Command add_recall_command(CLI::App& app);       // recall.cpp
 #endif
 
 }  // namespace wonder_cli

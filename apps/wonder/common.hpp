@@ -243,6 +243,7 @@ struct EpisodeOptions {
     std::string model;         //!< overrides models/wonder.wnn
     std::string stage2_model;  //!< overrides models/wonder-stage2.wnn
     std::string dr_model;      //!< overrides models/wonder-dr.wnn
+    std::string mappo_model;   //!< overrides models/mappo.wnn
 
     static std::string default_models_dir() {
 #ifdef WONDER_MODELS_DIR
@@ -263,6 +264,9 @@ struct EpisodeOptions {
             "model file of wonder-no-alternating (instead of <models>/wonder-stage2.wnn)");
         app.add_option("--dr-model", dr_model,
                        "model file of wonder-dr (instead of <models>/wonder-dr.wnn)");
+        app.add_option("--mappo-model", mappo_model,
+                       "model file of mappo (instead of <models>/mappo.wnn, as `wonder "
+                       "train-mappo` writes it)");
         app.add_option("--uavs", uavs, "number of UAVs N")->capture_default_str();
         app.add_option("--warmup", warmup, "flocking warm-up steps T_w")->capture_default_str();
         app.add_option("--steps", steps, "steps of the evaluated method T_l")
@@ -356,30 +360,33 @@ struct EpisodeOptions {
 };
 
 #ifdef WONDER_HAVE_LEARNED
-//! A bundle from an explicit file (which must exist and load) or the models folder's default
-//! file (which may be missing, and which only warns when it does not load: a stale file in the
-//! folder must not stop the methods that do not need it); warns on stderr when it was trained
-//! under another configuration.
-inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::string& explicit_file,
-                                                                  const std::string& folder,
-                                                                  const char* default_name,
-                                                                  const std::string& fingerprint) {
+//! A model file read by `load` (harness::load_bundle, harness::load_mappo_bundle) from an
+//! explicit file (which must exist and load) or the models folder's default file (which may be
+//! missing, and which only warns when it does not load: a stale file in the folder must not
+//! stop the methods that do not need it); warns on stderr when it was trained under another
+//! configuration.
+template <class Load>
+auto load_model_bundle(const std::string& explicit_file,
+                       const std::string& folder,
+                       const char* default_name,
+                       const std::string& fingerprint,
+                       Load load) -> std::optional<decltype(load(std::filesystem::path{}))> {
     std::filesystem::path path = explicit_file;
-    wonder::harness::LearnedBundle b;
+    decltype(load(path)) b;
     if (path.empty()) {
         path = std::filesystem::path(folder) / default_name;
         if (!std::filesystem::exists(path)) {
             return std::nullopt;
         }
         try {
-            b = wonder::harness::load_bundle(path);
+            b = load(path);
         } catch (const wonder::Error& e) {
             std::cerr << "wonder: warning: " << e.what()
                       << "\n  the methods that need it are unavailable\n";
             return std::nullopt;
         }
     } else {
-        b = wonder::harness::load_bundle(path);
+        b = load(path);
     }
     const auto it = b.metadata.find("fingerprint");
     if (it == b.metadata.end()) {
@@ -398,6 +405,16 @@ inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::str
     }
     return b;
 }
+
+//! A WONDER bundle (load_model_bundle of harness::load_bundle).
+inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::string& explicit_file,
+                                                                  const std::string& folder,
+                                                                  const char* default_name,
+                                                                  const std::string& fingerprint) {
+    return load_model_bundle(
+        explicit_file, folder, default_name, fingerprint,
+        [](const std::filesystem::path& p) { return wonder::harness::load_bundle(p); });
+}
 #endif
 
 //! The built-in methods, and the learned ones whose model files are found (EpisodeOptions).
@@ -409,11 +426,16 @@ inline MethodRegistry method_registry(const EpisodeOptions& o, double cell = 2.0
     files.wonder = load_learned(o.model, o.models, "wonder.wnn", fingerprint);
     files.stage2 = load_learned(o.stage2_model, o.models, "wonder-stage2.wnn", fingerprint);
     files.direct_ranking = load_learned(o.dr_model, o.models, "wonder-dr.wnn", fingerprint);
+    files.mappo = load_model_bundle(
+        o.mappo_model, o.models, "mappo.wnn", fingerprint,
+        [](const std::filesystem::path& p) { return wonder::harness::load_mappo_bundle(p); });
     wonder::harness::add_learned_methods(registry, files);
 #else
-    if (!o.model.empty() || !o.stage2_model.empty() || !o.dr_model.empty()) {
+    if (!o.model.empty() || !o.stage2_model.empty() || !o.dr_model.empty() ||
+        !o.mappo_model.empty()) {
         fail(ErrorCode::invalid_argument,
-             "--model, --stage2-model, --dr-model: this build has no learned methods "
+             "--model, --stage2-model, --dr-model, --mappo-model: this build has no learned "
+             "methods "
              "(configure with WONDER_WITH_NN=ON)");
     }
 #endif
@@ -431,12 +453,13 @@ inline void check_method(const MethodRegistry& registry, const std::string& name
     if (!registry.contains(name)) {
         const bool learned = name == "wonder" || name == "wonder-dr" ||
                              name == "wonder-no-election" || name == "wonder-no-alternating" ||
-                             name == "wonder-r1" || name == "stacca-learned";
+                             name == "wonder-r1" || name == "stacca-learned" || name == "mappo";
         fail(ErrorCode::invalid_argument, "unknown method '", name,
              "' (known: ", registry.joined_names(), ")",
              learned ? "; the learned methods need their model files in --models DIR "
                        "(wonder.wnn, wonder-stage2.wnn, wonder-dr.wnn, as `wonder train` or "
-                       "scripts/train-models.sh writes them) or --model FILE"
+                       "scripts/train-models.sh writes them; mappo.wnn as `wonder train-mappo` "
+                       "does) or --model FILE"
                      : "");
     }
 }

@@ -175,6 +175,7 @@ inline Json model_digests(const EpisodeOptions& e) {
     add("wonder", e.model, "wonder.wnn");
     add("stage2", e.stage2_model, "wonder-stage2.wnn");
     add("dr", e.dr_model, "wonder-dr.wnn");
+    add("mappo", e.mappo_model, "mappo.wnn");
     return models;
 }
 

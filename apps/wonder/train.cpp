@@ -25,6 +25,7 @@
 #include <iterator>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -38,6 +39,7 @@
 #include <wonder/onboard/static_map.hpp>
 #include <wonder/training/data_generation.hpp>
 #include <wonder/training/election_training.hpp>
+#include <wonder/training/mappo_training.hpp>
 #include <wonder/training/sample_file.hpp>
 #include <wonder/training/world_model_training.hpp>
 
@@ -973,6 +975,164 @@ int cmd_train(const TrainOptions& o) {
     return 0;
 }
 
+// ---- wonder train-mappo ---------------------------------------------------------------------
+
+struct MappoTrainOptions {
+    SceneOptions scene;
+    EpisodeOptions episode;
+    long long train_scenes = 16;  //!< first N train scenes (0: all 42)
+    long long updates = 100;      //!< PPO updates in all (a resumed run continues to it)
+    long long episodes = 8;       //!< rollout episodes per update
+    long long epochs = 15;        //!< on-policy's ppo_epoch
+    std::uint64_t seed = 0;
+    long long jobs = 1;
+    std::string out = "mappo-train";
+    bool quiet = false;
+};
+
+//! Every option that changes what train-mappo writes (the number of updates aside: a longer
+//! run continues a shorter one), recorded in the file so that a resume can refuse another one.
+std::string mappo_options_line(const MappoTrainOptions& o) {
+    std::ostringstream line;
+    line << "train_scenes=" << o.train_scenes << " episodes=" << o.episodes
+         << " epochs=" << o.epochs << " uavs=" << o.episode.uavs << " warmup=" << o.episode.warmup
+         << " steps=" << o.episode.steps << " seed=" << o.seed;
+    return line.str();
+}
+
+constexpr const char* mappo_curve_header =
+    "update,episodes,decisions,mean_return,final_J,min_connectivity,policy_loss,value_loss,"
+    "entropy,clipped_fraction,actor_grad_norm,critic_grad_norm\n";
+
+int cmd_train_mappo(const MappoTrainOptions& o) {
+    using namespace wonder::training;
+    o.episode.validate();
+    o.scene.validate();
+    if (!o.scene.file.empty()) {
+        fail(ErrorCode::invalid_argument,
+             "--scene: train-mappo runs on the generated train cities");
+    }
+    if (MpiWorld::get().parallel()) {
+        fail(ErrorCode::invalid_argument,
+             "train-mappo runs in one process (its rollouts are spread with --jobs), not under "
+             "mpirun");
+    }
+    const auto train_count = EpisodeOptions::count(o.train_scenes, "--train-scenes", 0, 1000);
+    const auto updates = EpisodeOptions::count(o.updates, "--updates", 1, 1000000);
+    const auto episodes = EpisodeOptions::count(o.episodes, "--episodes", 1, 100000);
+    const auto jobs = EpisodeOptions::count(o.jobs, "--jobs", 1, 64);
+    wonder::nn::MappoParams params;
+    params.epochs = EpisodeOptions::count(o.epochs, "--epochs", 1, 10000);
+    const EpisodeConfig probe = o.episode.config(0);
+    const std::vector<std::uint64_t> scenes = split_scene_seeds("train", train_count);
+    const std::string fingerprint =
+        wonder::harness::simulator_fingerprint(o.episode.env_params(), o.scene.cell);
+    const wonder::nn::ModelMetadata expected{{"fingerprint", fingerprint},
+                                             {"mappo options", mappo_options_line(o)}};
+    make_dir(o.out);
+    const fs::path model_path = fs::path(o.out) / "mappo.wnn";
+    const fs::path curve_path = fs::path(o.out) / "mappo-curve.csv";
+    std::optional<MappoTrainer> resumed;
+    std::string curve = mappo_curve_header;
+    if (fs::exists(model_path)) {
+        resumed.emplace(MappoTrainer::resume(model_path, params));
+        const wonder::nn::ModelMetadata meta = wonder::nn::load_model_file(model_path).metadata;
+        for (const auto& [key, value] : expected) {
+            const auto it = meta.find(key);
+            const std::string found = it == meta.end() ? "(none)" : it->second;
+            if (found != value) {
+                fail(ErrorCode::invalid_argument, model_path.string(),
+                     " was written by another configuration (", key, ": '", found, "', this run: '",
+                     value, "'); use another --out or delete it to start over");
+            }
+        }
+        if (resumed->updates() > updates) {
+            fail(ErrorCode::invalid_argument, model_path.string(), " has ", resumed->updates(),
+                 " updates already, more than --updates ", updates);
+        }
+        // The curve's rows of the updates done, as they were written.
+        std::ifstream in(curve_path);
+        std::string line;
+        std::size_t rows = 0;
+        std::getline(in, line);
+        while (rows < resumed->updates() && std::getline(in, line)) {
+            curve += line + "\n";
+            ++rows;
+        }
+        if (rows != resumed->updates()) {
+            fail(ErrorCode::invalid_input, curve_path.string(), " has ", rows, " rows for the ",
+                 resumed->updates(), " updates of ", model_path.string(),
+                 "; delete both to start over");
+        }
+    }
+    MappoTrainer trainer = resumed ? std::move(*resumed) : MappoTrainer(probe.uavs, o.seed, params);
+    wonder::nn::ModelMetadata metadata = expected;
+    metadata["seed"] = std::to_string(o.seed);
+    metadata["method"] = "mappo";
+    Progress progress(!o.quiet);
+    const std::size_t first = trainer.updates();
+    const double start = progress.seconds();
+    RadioEnvironmentParams env_params = o.episode.env_params();
+    if (jobs > 1) {
+        env_params.threads = 1;
+    }
+    for (std::size_t it = first; it < updates; ++it) {
+        // Each rollout episode fills its own slot, merged in episode order: the update does not
+        // depend on --jobs.
+        std::vector<std::vector<MappoStep>> slots(episodes);
+        std::vector<double> final_j(episodes, 0.0);
+        std::vector<double> min_c(episodes, 1.0);
+        parallel_for(episodes, jobs, [&](std::size_t e) {
+            SceneOptions so = o.scene;
+            so.city_seed = scenes[(it * episodes + e) % scenes.size()];
+            RadioEnvironment env(make_scene(so), env_params);
+            MappoRolloutMethod method(trainer.actor(), trainer.critic(), slots[e]);
+            const auto result = run_episode(
+                env, method, o.episode.config(wonder::derive_seed(o.seed, 13, it, e)), "rollout");
+            final_j[e] = result.final_state().metrics.score;
+            for (const auto& s : result.steps) {
+                if (s.phase == EpisodePhase::method) {
+                    min_c[e] = std::min(min_c[e], s.connectivity);
+                }
+            }
+        });
+        MappoRollouts rollouts;
+        double mean_j = 0.0;
+        double mean_c = 0.0;
+        for (std::size_t e = 0; e < episodes; ++e) {
+            rollouts.episodes.push_back(std::move(slots[e]));
+            mean_j += final_j[e] / static_cast<double>(episodes);
+            mean_c += min_c[e] / static_cast<double>(episodes);
+        }
+        const MappoUpdate u = trainer.update(rollouts);
+        char row[512];
+        std::snprintf(row, sizeof row, "%zu,%zu,%zu,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.6g,%.6g,%.6g\n",
+                      it + 1, u.episodes, u.decisions, u.mean_return, mean_j, mean_c, u.policy_loss,
+                      u.value_loss, u.entropy, u.clipped_fraction, u.actor_grad_norm,
+                      u.critic_grad_norm);
+        curve += row;
+        trainer.save(model_path, metadata);  // the checkpoint first: a curve row never leads it
+        write_text(curve_path, curve);
+        const double per_update =
+            (progress.seconds() - start) / static_cast<double>(it + 1 - first);
+        char tail[200];
+        std::snprintf(
+            tail, sizeof tail,
+            "MAPPO update %zu/%zu: return %.4f, final J %.4f, entropy %.3f, %.1f s/update", it + 1,
+            updates, u.mean_return, mean_j, u.entropy, per_update);
+        progress.show(it + 1, updates, tail);
+    }
+    progress.finish();
+    const std::size_t done = updates - first;
+    const double seconds = progress.seconds() - start;
+    std::printf(
+        "mappo: %zu updates (%zu this run, %.1f s per update, %zu rollout episodes "
+        "each); wrote %s, %s\n",
+        updates, done, done == 0 ? 0.0 : seconds / static_cast<double>(done), episodes,
+        model_path.string().c_str(), curve_path.string().c_str());
+    return 0;
+}
+
 }  // namespace
 
 Command add_train_command(CLI::App& app) {
@@ -1030,6 +1190,35 @@ Command add_train_command(CLI::App& app) {
     cmd->add_flag("--quiet,-q", train.quiet, "no progress bar");
     return {cmd, [options] {
                 return cmd_train(*options);
+            }};
+}
+
+Command add_train_mappo_command(CLI::App& app) {
+    auto options = std::make_shared<MappoTrainOptions>();
+    MappoTrainOptions& train = *options;
+    auto* cmd = app.add_subcommand(
+        "train-mappo",
+        "MAPPO (issue 13): one shared policy over each UAV's feasible H-step trajectories and a "
+        "centralised critic, PPO in closed loop on the train scenes with on-policy's defaults. "
+        "Writes <out>/mappo.wnn (the `mappo` method's file and the checkpoint, after every "
+        "update) and mappo-curve.csv; run it again to resume or to continue to more --updates");
+    train.scene.add_to(*cmd);
+    train.episode.add_to(*cmd);
+    cmd->add_option("--train-scenes", train.train_scenes, "first N train scenes (0: all 42)")
+        ->capture_default_str();
+    cmd->add_option("--updates", train.updates, "PPO updates in all")->capture_default_str();
+    cmd->add_option("--episodes", train.episodes, "rollout episodes per update")
+        ->capture_default_str();
+    cmd->add_option("--epochs", train.epochs, "PPO epochs per update (on-policy's ppo_epoch)")
+        ->capture_default_str();
+    cmd->add_option("--seed", train.seed, "initialisation and rollout seeds")
+        ->check(non_negative())
+        ->capture_default_str();
+    cmd->add_option("--jobs", train.jobs, "rollout episodes run at once")->capture_default_str();
+    cmd->add_option("--out,-o", train.out, "output directory")->capture_default_str();
+    cmd->add_flag("--quiet,-q", train.quiet, "no progress bar");
+    return {cmd, [options] {
+                return cmd_train_mappo(*options);
             }};
 }
 
