@@ -47,10 +47,11 @@ if(WONDER_BUILD_TESTS)
   if(TARGET wonder::training)
     # The shipped weights of models/ load in this build and were trained under its default
     # simulator configuration (else they warn): retrain them (scripts/train-models.sh) after
-    # changing either.
+    # changing either. Every shipped method is listed (WONDER's files, then MAPPO's and MAGI's).
     add_test(NAME cli/shipped_models_match COMMAND wonder_cli run --list-methods)
     set_tests_properties(cli/shipped_models_match PROPERTIES
-      PASS_REGULAR_EXPRESSION "wonder-no-alternating" FAIL_REGULAR_EXPRESSION "warning|error")
+      PASS_REGULAR_EXPRESSION "wonder-no-alternating .*\nmappo .*\nmagi .*\nwonder-dr "
+      FAIL_REGULAR_EXPRESSION "warning|error")
     # A file of the models folder that does not load warns and leaves the other methods usable.
     file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/stale-models/wonder.wnn" "not a model\n")
     add_test(NAME cli/stale_model_in_folder COMMAND wonder_cli run --list-methods
