@@ -52,6 +52,12 @@ if(WONDER_BUILD_TESTS)
     set_tests_properties(cli/shipped_models_match PROPERTIES
       PASS_REGULAR_EXPRESSION "wonder-no-alternating .*\nmappo .*\nmagi .*\nwonder-dr "
       FAIL_REGULAR_EXPRESSION "warning|error")
+    # A sweep's manifest names only its own methods' model files (apps/wonder/sweep.hpp).
+    add_test(NAME cli/resume_models COMMAND "${CMAKE_COMMAND}" -DWONDER=$<TARGET_FILE:wonder_cli>
+      -DMODELS=${PROJECT_SOURCE_DIR}/models -DOUT=resume-models
+      -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/resume_models.cmake")
+    set_tests_properties(cli/resume_models PROPERTIES TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "resume_models: only the sweep's own model files count")
     # A file of the models folder that does not load warns and leaves the other methods usable.
     file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/stale-models/wonder.wnn" "not a model\n")
     add_test(NAME cli/stale_model_in_folder COMMAND wonder_cli run --list-methods

@@ -7,6 +7,7 @@
 #ifndef WONDER_APPS_WONDER_SWEEP_HPP
 #define WONDER_APPS_WONDER_SWEEP_HPP
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -162,8 +163,32 @@ inline std::vector<Json> read_json_lines(const std::filesystem::path& path) {
     return rows;
 }
 
-//! The digests of the model files the learned methods load, as found.
-inline Json model_digests(const EpisodeOptions& e) {
+//! The key, in a manifest's "models", of the model file a learned method loads (as
+//! harness::add_learned_methods registers them); nullptr for a method that loads none.
+inline const char* model_file_key(const std::string& method) {
+    if (method == "wonder" || method == "wonder-no-election" || method == "wonder-r1" ||
+        method == "stacca-learned") {
+        return "wonder";
+    }
+    if (method == "wonder-no-alternating") {
+        return "stage2";
+    }
+    if (method == "wonder-dr") {
+        return "dr";
+    }
+    if (method == "mappo") {
+        return "mappo";
+    }
+    if (method == "magi") {
+        return "magi";
+    }
+    return nullptr;
+}
+
+//! The digests of the model files that `methods` load, as found. Only those: shipping or
+//! retraining another method's file must not make a finished sweep of `wonder` unresumable.
+//! A learned method this list does not know records every file (the safe side).
+inline Json model_digests(const EpisodeOptions& e, const std::vector<std::string>& methods) {
     Json models = Json::object();
     const auto add = [&](const char* name, const std::string& file, const char* def) {
         const std::filesystem::path path =
@@ -172,12 +197,50 @@ inline Json model_digests(const EpisodeOptions& e) {
             models[name] = file_digest(path);
         }
     };
-    add("wonder", e.model, "wonder.wnn");
-    add("stage2", e.stage2_model, "wonder-stage2.wnn");
-    add("dr", e.dr_model, "wonder-dr.wnn");
-    add("mappo", e.mappo_model, "mappo.wnn");
-    add("magi", e.magi_model, "magi.wnn");
+    const MethodRegistry builtin = builtin_methods();
+    bool all = false;
+    std::vector<std::string> keys;
+    for (const auto& m : methods) {
+        if (const char* key = model_file_key(m)) {
+            keys.emplace_back(key);
+        } else {
+            all = all || !builtin.contains(m);
+        }
+    }
+    const auto wanted = [&](const char* key) {
+        return all || std::find(keys.begin(), keys.end(), key) != keys.end();
+    };
+    if (wanted("wonder")) {
+        add("wonder", e.model, "wonder.wnn");
+    }
+    if (wanted("stage2")) {
+        add("stage2", e.stage2_model, "wonder-stage2.wnn");
+    }
+    if (wanted("dr")) {
+        add("dr", e.dr_model, "wonder-dr.wnn");
+    }
+    if (wanted("mappo")) {
+        add("mappo", e.mappo_model, "mappo.wnn");
+    }
+    if (wanted("magi")) {
+        add("magi", e.magi_model, "magi.wnn");
+    }
     return models;
+}
+
+//! Whether two manifests' model digests describe the same files: equal on every file both
+//! name, and one names all the other does. Manifests written before model_digests kept to the
+//! sweep's own methods name every file of the folder; they still match a sweep whose files are
+//! unchanged.
+inline bool same_models(const Json& a, const Json& b) {
+    const Json& small = a.size() <= b.size() ? a : b;
+    const Json& large = a.size() <= b.size() ? b : a;
+    for (const auto& [key, value] : small.items()) {
+        if (!large.contains(key) || large.at(key) != value) {
+            return false;
+        }
+    }
+    return true;
 }
 
 //! What every sweep's episodes depend on besides its work items: the version, the episode and
@@ -211,7 +274,7 @@ inline Json episode_identity(const SceneOptions& scene,
         learned = learned || !builtin.contains(m);
     }
     if (learned) {
-        id["models"] = model_digests(e);
+        id["models"] = model_digests(e, methods);
     }
     return id;
 }
@@ -219,6 +282,12 @@ inline Json episode_identity(const SceneOptions& scene,
 //! The first key in which two manifests' "sweep" objects differ ("" when equal).
 inline std::string first_difference(const Json& a, const Json& b) {
     for (const auto& [key, value] : a.items()) {
+        if (key == "models" && b.contains(key) && value.is_object() && b.at(key).is_object()) {
+            if (!same_models(value, b.at(key))) {
+                return key;
+            }
+            continue;
+        }
         if (!b.contains(key) || b.at(key) != value) {
             return key;
         }
