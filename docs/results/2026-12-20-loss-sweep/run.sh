@@ -8,6 +8,10 @@ out=${1:-$(cd "$(dirname "$0")" && pwd)}
 models=${MODELS:-$(cd "$(dirname "$0")/../../.." && pwd)/models}
 run() {  # method rule loss
   local dir="$out/$1-$2-$3"
+  if [ -f "$dir/table.md" ] && [ -s "$dir.md" ]; then  # finished: keep its printed table and time
+    echo "$(date -u +%H:%M:%S) kept  $dir"
+    return
+  fi
   echo "$(date -u +%H:%M:%S) start $dir"
   "$wonder" eval --methods "$1" --split test --scenes 0 --seeds 0 --threads 1 --models "$models" -q \
     --link-loss "$3" --commit-rule "$2" --out "$dir" --resume >"$dir.md"
