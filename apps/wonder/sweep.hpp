@@ -19,6 +19,8 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <tuple>
 #include <vector>
 
 #include <wonder/version.hpp>
@@ -187,7 +189,6 @@ inline const char* model_file_key(const std::string& method) {
 
 //! The digests of the model files that `methods` load, as found. Only those: shipping or
 //! retraining another method's file must not make a finished sweep of `wonder` unresumable.
-//! A learned method this list does not know records every file (the safe side).
 inline Json model_digests(const EpisodeOptions& e, const std::vector<std::string>& methods) {
     Json models = Json::object();
     const auto add = [&](const char* name, const std::string& file, const char* def) {
@@ -197,33 +198,25 @@ inline Json model_digests(const EpisodeOptions& e, const std::vector<std::string
             models[name] = file_digest(path);
         }
     };
+    // A learned method model_file_key does not know records every file (the safe side).
     const MethodRegistry builtin = builtin_methods();
-    bool all = false;
-    std::vector<std::string> keys;
-    for (const auto& m : methods) {
-        if (const char* key = model_file_key(m)) {
-            keys.emplace_back(key);
-        } else {
-            all = all || !builtin.contains(m);
-        }
-    }
+    const bool all = std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
+        return model_file_key(m) == nullptr && !builtin.contains(m);
+    });
     const auto wanted = [&](const char* key) {
-        return all || std::find(keys.begin(), keys.end(), key) != keys.end();
+        return all || std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
+                   const char* k = model_file_key(m);
+                   return k != nullptr && std::string_view(k) == key;
+               });
     };
-    if (wanted("wonder")) {
-        add("wonder", e.model, "wonder.wnn");
-    }
-    if (wanted("stage2")) {
-        add("stage2", e.stage2_model, "wonder-stage2.wnn");
-    }
-    if (wanted("dr")) {
-        add("dr", e.dr_model, "wonder-dr.wnn");
-    }
-    if (wanted("mappo")) {
-        add("mappo", e.mappo_model, "mappo.wnn");
-    }
-    if (wanted("magi")) {
-        add("magi", e.magi_model, "magi.wnn");
+    for (const auto& [key, file, def] : {std::tuple{"wonder", &e.model, "wonder.wnn"},
+                                         std::tuple{"stage2", &e.stage2_model, "wonder-stage2.wnn"},
+                                         std::tuple{"dr", &e.dr_model, "wonder-dr.wnn"},
+                                         std::tuple{"mappo", &e.mappo_model, "mappo.wnn"},
+                                         std::tuple{"magi", &e.magi_model, "magi.wnn"}}) {
+        if (wanted(key)) {
+            add(key, *file, def);
+        }
     }
     return models;
 }
