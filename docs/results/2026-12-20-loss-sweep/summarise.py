@@ -80,7 +80,7 @@ def draw(path):
     panels = [("balanced score J", lambda r: r[1], lambda r: r[2], lo, hi),
               ("C = 1 at every sync (%)", lambda r: r[3], lambda r: 0.0, 0.0, 105.0)]
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{2 * w}" height="{h + 30}" '
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{2 * w}" height="{h + 16 + 12 * len(lines)}" '
            'font-family="sans-serif" font-size="11">']
     for p, (title, val, err, y0, y1) in enumerate(panels):
         ox = p * w
