@@ -43,7 +43,7 @@ if(WONDER_BUILD_TESTS)
     "bad_shard|eval --shard 2/2 -q|--shard: expected i/N with 0 <= i < N \\(got '2/2'\\)"
     "merge_not_a_sweep|merge /nonexistent/shard|/nonexistent/shard holds no sweep.json"
     "bad_up_axis|scene --up-axis x|--up-axis: x not in"
-    "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method .wonder.*need their model files in --models DIR")
+    "learned_without_model|run --method wonder --models /nonexistent/models --no-png -q|unknown method .wonder.*wonder needs its model file wonder.wnn in --models DIR")
   if(TARGET wonder::training)
     # The shipped weights of models/ load in this build and were trained under its default
     # simulator configuration (else they warn): retrain them (scripts/train-models.sh) after

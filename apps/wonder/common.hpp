@@ -246,6 +246,26 @@ struct EpisodeOptions {
     std::string mappo_model;   //!< overrides models/mappo.wnn
     std::string magi_model;    //!< overrides models/magi.wnn
 
+#ifdef WONDER_HAVE_LEARNED
+    //! The --*-model option of a role's file (empty: <models>/ and the role's file name).
+    [[nodiscard]] const std::string& model_option(wonder::harness::ModelRole role) const {
+        using wonder::harness::ModelRole;
+        switch (role) {
+            case ModelRole::wonder:
+                return model;
+            case ModelRole::stage2:
+                return stage2_model;
+            case ModelRole::direct_ranking:
+                return dr_model;
+            case ModelRole::mappo:
+                return mappo_model;
+            case ModelRole::magi:
+                return magi_model;
+        }
+        return model;
+    }
+#endif
+
     static std::string default_models_dir() {
 #ifdef WONDER_MODELS_DIR
         return WONDER_MODELS_DIR;
@@ -426,15 +446,25 @@ inline MethodRegistry method_registry(const EpisodeOptions& o, double cell = 2.0
     MethodRegistry registry = builtin_methods();
 #ifdef WONDER_HAVE_LEARNED
     const std::string fingerprint = wonder::harness::simulator_fingerprint(o.env_params(), cell);
+    using wonder::harness::ModelRole;
+    const auto option = [&o](ModelRole r) -> const std::string& {
+        return o.model_option(r);
+    };
+    const auto name = [](ModelRole r) {
+        return std::string(wonder::harness::model_file_name(r).file);
+    };
     wonder::harness::LearnedModelFiles files;
-    files.wonder = load_learned(o.model, o.models, "wonder.wnn", fingerprint);
-    files.stage2 = load_learned(o.stage2_model, o.models, "wonder-stage2.wnn", fingerprint);
-    files.direct_ranking = load_learned(o.dr_model, o.models, "wonder-dr.wnn", fingerprint);
+    const auto learned = [&](ModelRole r) {
+        return load_learned(option(r), o.models, name(r).c_str(), fingerprint);
+    };
+    files.wonder = learned(ModelRole::wonder);
+    files.stage2 = learned(ModelRole::stage2);
+    files.direct_ranking = learned(ModelRole::direct_ranking);
     files.mappo = load_model_bundle(
-        o.mappo_model, o.models, "mappo.wnn", fingerprint,
+        option(ModelRole::mappo), o.models, name(ModelRole::mappo).c_str(), fingerprint,
         [](const std::filesystem::path& p) { return wonder::harness::load_mappo_bundle(p); });
     files.magi = load_model_bundle(
-        o.magi_model, o.models, "magi.wnn", fingerprint,
+        option(ModelRole::magi), o.models, name(ModelRole::magi).c_str(), fingerprint,
         [](const std::filesystem::path& p) { return wonder::harness::load_magi_bundle(p); });
     wonder::harness::add_learned_methods(registry, files);
 #else
@@ -459,17 +489,18 @@ inline std::string default_method(const MethodRegistry& registry) {
 //! Throws naming the method when the registry lacks it.
 inline void check_method(const MethodRegistry& registry, const std::string& name) {
     if (!registry.contains(name)) {
-        const bool learned = name == "wonder" || name == "wonder-dr" ||
-                             name == "wonder-no-election" || name == "wonder-no-alternating" ||
-                             name == "wonder-r1" || name == "stacca-learned" || name == "mappo" ||
-                             name == "magi";
+        std::string hint;
+#ifdef WONDER_HAVE_LEARNED
+        if (const auto role = wonder::harness::model_role_of(name)) {
+            hint = "; " + name + " needs its model file " +
+                   std::string(wonder::harness::model_file_name(*role).file) +
+                   " in --models DIR, or the file given by its --*-model option (`wonder "
+                   "train`, `train-mappo` or `train-magi` writes it; scripts/train-models.sh "
+                   "writes all five)";
+        }
+#endif
         fail(ErrorCode::invalid_argument, "unknown method '", name,
-             "' (known: ", registry.joined_names(), ")",
-             learned ? "; the learned methods need their model files in --models DIR "
-                       "(wonder.wnn, wonder-stage2.wnn, wonder-dr.wnn, as `wonder train` or "
-                       "scripts/train-models.sh writes them; mappo.wnn as `wonder train-mappo` "
-                       "does, magi.wnn as `wonder train-magi` does) or --model FILE"
-                     : "");
+             "' (known: ", registry.joined_names(), ")", hint);
     }
 }
 

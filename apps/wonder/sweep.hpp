@@ -19,8 +19,6 @@
 #include <limits>
 #include <sstream>
 #include <string>
-#include <string_view>
-#include <tuple>
 #include <vector>
 
 #include <wonder/version.hpp>
@@ -165,59 +163,33 @@ inline std::vector<Json> read_json_lines(const std::filesystem::path& path) {
     return rows;
 }
 
-//! The key, in a manifest's "models", of the model file a learned method loads (as
-//! harness::add_learned_methods registers them); nullptr for a method that loads none.
-inline const char* model_file_key(const std::string& method) {
-    if (method == "wonder" || method == "wonder-no-election" || method == "wonder-r1" ||
-        method == "stacca-learned") {
-        return "wonder";
-    }
-    if (method == "wonder-no-alternating") {
-        return "stage2";
-    }
-    if (method == "wonder-dr") {
-        return "dr";
-    }
-    if (method == "mappo") {
-        return "mappo";
-    }
-    if (method == "magi") {
-        return "magi";
-    }
-    return nullptr;
-}
-
-//! The digests of the model files that `methods` load, as found. Only those: shipping or
-//! retraining another method's file must not make a finished sweep of `wonder` unresumable.
+//! The digests of the model files that `methods` load, as found, each under its role's key
+//! (harness/model_files.hpp). Only those: shipping or retraining another method's file must not
+//! make a finished sweep of `wonder` unresumable.
 inline Json model_digests(const EpisodeOptions& e, const std::vector<std::string>& methods) {
     Json models = Json::object();
-    const auto add = [&](const char* name, const std::string& file, const char* def) {
-        const std::filesystem::path path =
-            file.empty() ? std::filesystem::path(e.models) / def : std::filesystem::path(file);
-        if (std::filesystem::exists(path)) {
-            models[name] = file_digest(path);
-        }
-    };
-    // A learned method model_file_key does not know records every file (the safe side).
+#ifdef WONDER_HAVE_LEARNED
+    using wonder::harness::model_role_of;
+    // A method neither built in nor in the table records every file (the safe side).
     const MethodRegistry builtin = builtin_methods();
     const bool all = std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
-        return model_file_key(m) == nullptr && !builtin.contains(m);
+        return !model_role_of(m) && !builtin.contains(m);
     });
-    const auto wanted = [&](const char* key) {
-        return all || std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
-                   const char* k = model_file_key(m);
-                   return k != nullptr && std::string_view(k) == key;
-               });
-    };
-    for (const auto& [key, file, def] : {std::tuple{"wonder", &e.model, "wonder.wnn"},
-                                         std::tuple{"stage2", &e.stage2_model, "wonder-stage2.wnn"},
-                                         std::tuple{"dr", &e.dr_model, "wonder-dr.wnn"},
-                                         std::tuple{"mappo", &e.mappo_model, "mappo.wnn"},
-                                         std::tuple{"magi", &e.magi_model, "magi.wnn"}}) {
-        if (wanted(key)) {
-            add(key, *file, def);
+    for (const auto& f : wonder::harness::model_file_names) {
+        const bool wanted =
+            all || std::any_of(methods.begin(), methods.end(),
+                               [&](const std::string& m) { return model_role_of(m) == f.role; });
+        const std::string& option = e.model_option(f.role);
+        const std::filesystem::path path = option.empty() ? std::filesystem::path(e.models) / f.file
+                                                          : std::filesystem::path(option);
+        if (wanted && std::filesystem::exists(path)) {
+            models[std::string(f.key)] = file_digest(path);
         }
     }
+#else
+    (void)e;
+    (void)methods;  // a build without learned methods loads no model file
+#endif
     return models;
 }
 

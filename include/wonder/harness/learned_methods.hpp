@@ -35,6 +35,7 @@
 #include <wonder/core/params.hpp>
 #include <wonder/error.hpp>
 #include <wonder/harness/deployable_method.hpp>
+#include <wonder/harness/model_files.hpp>
 #include <wonder/nn/election_actor.hpp>
 #include <wonder/nn/jepa.hpp>
 #include <wonder/nn/magi.hpp>
@@ -417,7 +418,8 @@ private:
     return nn::LearnedElection{b.election.get(), false};
 }
 
-//! The model files of the learned methods; a method is registered when its file is given.
+//! The model files of the learned methods, one member per ModelRole (model_files.hpp, which
+//! names the methods each registers); a method is registered when its file is given.
 struct LearnedModelFiles {
     std::optional<LearnedBundle> wonder;          //!< wonder, wonder-no-election, wonder-r1
     std::optional<LearnedBundle> stage2;          //!< wonder-no-alternating
@@ -427,7 +429,8 @@ struct LearnedModelFiles {
 };
 
 //! Registers the methods of the table above whose model files are present; a file without
-//! election networks (after stage 1 only) gives the methods that need none.
+//! election networks (after stage 1 only) gives the methods that need none. The names are
+//! harness::learned_method_files' (tests/harness/model_files.test.cpp checks it).
 inline void add_learned_methods(swarm::MethodRegistry& registry, const LearnedModelFiles& files) {
     const auto add = [&registry](std::string name, std::string description, LearnedBundle b,
                                  bool learned_election, std::optional<std::size_t> rounds) {
