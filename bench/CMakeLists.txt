@@ -21,6 +21,8 @@ foreach(source IN LISTS bench_sources)
       continue()
     endif()
     target_link_libraries(${target} PRIVATE wonder::training)
+    # The rows on the shipped models read them from the source tree.
+    target_compile_definitions(${target} PRIVATE WONDER_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   elseif(name MATCHES "^nn_")
     target_link_libraries(${target} PRIVATE wonder::nn)
   endif()

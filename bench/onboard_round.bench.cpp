@@ -12,15 +12,22 @@
 //   round of a synchronisation (the uncommitted UAVs' choices under the commits they learnt of).
 // - LearnedScoring: the world model's scores of every UAV's feasible set only (the floor).
 // - OracleRound: WONDER (oracle)'s round, R = 1: the exact evaluator scores every candidate.
-// Caches (visibility, links, gain maps) are warm: an untimed run fills them first. The weights are
-// seeded, not trained: the cost depends only on the shapes, which are the shipped ones.
+// Caches (visibility, links, gain maps) are warm: an untimed run fills them first. The weights of
+// the first rows are seeded, not trained: the cost of one forward pass depends only on the shapes,
+// which are the shipped ones. How many UAVs a round commits does depend on the weights, and every
+// UAV left uncommitted is scored again in the fallback step; the rows named `...Shipped` run the
+// same with the shipped models/wonder.wnn (trained world model and election), the cost a user of
+// `wonder run` pays (they report an error if the file is missing).
 #include <cstdint>
+#include <filesystem>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include <wonder/harness/deployable_method.hpp>
+#include <wonder/harness/learned_methods.hpp>
 #include <wonder/negotiation/negotiate.hpp>
 #include <wonder/nn/election_actor.hpp>
 #include <wonder/nn/jepa.hpp>
@@ -62,18 +69,57 @@ Fixture& fixture() {
     return f;
 }
 
+//! The shipped WONDER models (models/wonder.wnn), read once; empty when the file is missing.
+const std::optional<harness::LearnedBundle>& shipped() {
+    static const std::optional<harness::LearnedBundle> bundle =
+        []() -> std::optional<harness::LearnedBundle> {
+        const std::filesystem::path path = std::filesystem::path(WONDER_MODELS_DIR) / "wonder.wnn";
+        if (!std::filesystem::exists(path)) {
+            return std::nullopt;
+        }
+        return harness::load_bundle(path);
+    }();
+    return bundle;
+}
+
+//! The world model of a row: seeded, or the shipped one.
+template <bool Shipped>
+const nn::JepaWorldModel& world_of(const Fixture& f) {
+    if constexpr (Shipped) {
+        return *shipped()->world;
+    } else {
+        return f.world;
+    }
+}
+
+//! Whether a row can run; a row on the shipped models without the file reports why.
+template <bool Shipped>
+bool ready(benchmark::State& state) {
+    if (Shipped && (!shipped() || !shipped()->election)) {
+        state.SkipWithError("models/wonder.wnn (with its election) not found");
+        return false;
+    }
+    return true;
+}
+
 nn::LearnedElection learned_election() {
     return {&fixture().actor, false};
+}
+nn::LearnedElection shipped_election() {
+    return {shipped()->election.get(), false};
 }
 reference::GreedyPolicy greedy_election() {
     return {};
 }
 
-template <auto MakePolicy, bool Guard>
+template <auto MakePolicy, bool Guard, bool Shipped = false>
 void BM_LearnedRound(benchmark::State& state) {
+    if (!ready<Shipped>(state)) {
+        return;
+    }
     Fixture& f = fixture();
     const onboard::OnboardEnvironment on = harness::onboard_view_of(*f.env, *f.map);
-    const onboard::LearnedWorldModel model(f.world);
+    const onboard::LearnedWorldModel model(world_of<Shipped>(f));
     onboard::PlannerOptions options;
     options.negotiation.rounds = 1;
     options.guard = Guard;
@@ -99,12 +145,16 @@ void BM_LearnedRound(benchmark::State& state) {
     state.counters["candidates/uav"] = static_cast<double>(on.candidates(AgentId{0}).size());
 }
 
+template <bool Shipped = false>
 void BM_NegotiationRound(benchmark::State& state) {
+    if (!ready<Shipped>(state)) {
+        return;
+    }
     Fixture& f = fixture();
     const onboard::OnboardEnvironment on = harness::onboard_view_of(*f.env, *f.map);
-    const onboard::LearnedWorldModel model(f.world);
+    const onboard::LearnedWorldModel model(world_of<Shipped>(f));
     const onboard::LinkSafeModel<onboard::LearnedWorldModel> guarded(model);
-    const nn::LearnedElection election = learned_election();
+    const nn::LearnedElection election = Shipped ? shipped_election() : learned_election();
     NegotiationParams params;
     params.rounds = 1;
     params.seed = 1;
@@ -160,6 +210,12 @@ BENCHMARK(BM_LearnedRound<greedy_election, true>)
 BENCHMARK(BM_LearnedRound<greedy_election, false>)
     ->Name("LearnedRoundNoGuard")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_NegotiationRound)->Name("NegotiationRound")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_NegotiationRound<>)->Name("NegotiationRound")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LearnedRound<shipped_election, true, true>)
+    ->Name("LearnedRoundShipped")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_NegotiationRound<true>)
+    ->Name("NegotiationRoundShipped")
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LearnedScoring)->Name("LearnedScoring")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OracleRound)->Name("OracleRound")->Unit(benchmark::kMillisecond);
