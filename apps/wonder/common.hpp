@@ -247,7 +247,7 @@ struct EpisodeOptions {
     std::string magi_model;    //!< overrides models/magi.wnn
 
 #ifdef WONDER_HAVE_LEARNED
-    //! The --*-model option of a role's file (empty: <models>/ and the role's file name).
+    //! The --*-model option of a role's file (empty: model_path is <models>/ and its file name).
     [[nodiscard]] const std::string& model_option(wonder::harness::ModelRole role) const {
         using wonder::harness::ModelRole;
         switch (role) {
@@ -263,6 +263,14 @@ struct EpisodeOptions {
                 return magi_model;
         }
         return model;
+    }
+    //! Where a role's file is read from: its --*-model option, else the models folder's file.
+    [[nodiscard]] std::filesystem::path model_path(wonder::harness::ModelRole role) const {
+        const std::string& option = model_option(role);
+        return option.empty()
+                   ? std::filesystem::path(models) /
+                         std::filesystem::path(wonder::harness::model_file_name(role).file)
+                   : std::filesystem::path(option);
     }
 #endif
 
@@ -384,21 +392,19 @@ struct EpisodeOptions {
 };
 
 #ifdef WONDER_HAVE_LEARNED
-//! A model file read by `load` (harness::load_bundle, harness::load_mappo_bundle) from an
-//! explicit file (which must exist and load) or the models folder's default file (which may be
-//! missing, and which only warns when it does not load: a stale file in the folder must not
-//! stop the methods that do not need it); warns on stderr when it was trained under another
+//! A role's model file read by `load` (harness::load_bundle, harness::load_mappo_bundle) from
+//! its explicit --*-model file (which must exist and load) or the models folder's file (which
+//! may be missing, and which only warns when it does not load: a stale file in the folder must
+//! not stop the methods that do not need it); warns on stderr when it was trained under another
 //! configuration.
 template <class Load>
-auto load_model_bundle(const std::string& explicit_file,
-                       const std::string& folder,
-                       const char* default_name,
+auto load_model_bundle(const EpisodeOptions& o,
+                       wonder::harness::ModelRole role,
                        const std::string& fingerprint,
                        Load load) -> std::optional<decltype(load(std::filesystem::path{}))> {
-    std::filesystem::path path = explicit_file;
+    const std::filesystem::path path = o.model_path(role);
     decltype(load(path)) b;
-    if (path.empty()) {
-        path = std::filesystem::path(folder) / default_name;
+    if (o.model_option(role).empty()) {
         if (!std::filesystem::exists(path)) {
             return std::nullopt;
         }
@@ -431,13 +437,12 @@ auto load_model_bundle(const std::string& explicit_file,
 }
 
 //! A WONDER bundle (load_model_bundle of harness::load_bundle).
-inline std::optional<wonder::harness::LearnedBundle> load_learned(const std::string& explicit_file,
-                                                                  const std::string& folder,
-                                                                  const char* default_name,
+inline std::optional<wonder::harness::LearnedBundle> load_learned(const EpisodeOptions& o,
+                                                                  wonder::harness::ModelRole role,
                                                                   const std::string& fingerprint) {
-    return load_model_bundle(
-        explicit_file, folder, default_name, fingerprint,
-        [](const std::filesystem::path& p) { return wonder::harness::load_bundle(p); });
+    return load_model_bundle(o, role, fingerprint, [](const std::filesystem::path& p) {
+        return wonder::harness::load_bundle(p);
+    });
 }
 #endif
 
@@ -447,24 +452,15 @@ inline MethodRegistry method_registry(const EpisodeOptions& o, double cell = 2.0
 #ifdef WONDER_HAVE_LEARNED
     const std::string fingerprint = wonder::harness::simulator_fingerprint(o.env_params(), cell);
     using wonder::harness::ModelRole;
-    const auto option = [&o](ModelRole r) -> const std::string& {
-        return o.model_option(r);
-    };
-    const auto name = [](ModelRole r) {
-        return std::string(wonder::harness::model_file_name(r).file);
-    };
     wonder::harness::LearnedModelFiles files;
-    const auto learned = [&](ModelRole r) {
-        return load_learned(option(r), o.models, name(r).c_str(), fingerprint);
-    };
-    files.wonder = learned(ModelRole::wonder);
-    files.stage2 = learned(ModelRole::stage2);
-    files.direct_ranking = learned(ModelRole::direct_ranking);
+    files.wonder = load_learned(o, ModelRole::wonder, fingerprint);
+    files.stage2 = load_learned(o, ModelRole::stage2, fingerprint);
+    files.direct_ranking = load_learned(o, ModelRole::direct_ranking, fingerprint);
     files.mappo = load_model_bundle(
-        option(ModelRole::mappo), o.models, name(ModelRole::mappo).c_str(), fingerprint,
+        o, ModelRole::mappo, fingerprint,
         [](const std::filesystem::path& p) { return wonder::harness::load_mappo_bundle(p); });
     files.magi = load_model_bundle(
-        option(ModelRole::magi), o.models, name(ModelRole::magi).c_str(), fingerprint,
+        o, ModelRole::magi, fingerprint,
         [](const std::filesystem::path& p) { return wonder::harness::load_magi_bundle(p); });
     wonder::harness::add_learned_methods(registry, files);
 #else

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <wonder/harness/learned_methods.hpp>
@@ -22,8 +23,6 @@
 
 namespace wonder_cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct RecallOptions {
     SceneOptions scene;
@@ -120,18 +119,14 @@ int cmd_recall(const RecallOptions& o) {
     std::vector<std::string> labels;
     std::vector<std::string> files;
     std::vector<wonder::harness::LearnedBundle> bundles;
-    const auto file_of = [&](const std::string& explicit_file, const char* name) {
-        return explicit_file.empty() ? (fs::path(o.episode.models) / name).string() : explicit_file;
-    };
-    if (auto b = load_learned(o.episode.model, o.episode.models, "wonder.wnn", fingerprint)) {
-        labels.push_back("JEPA");
-        files.push_back(file_of(o.episode.model, "wonder.wnn"));
-        bundles.push_back(*b);
-    }
-    if (auto b = load_learned(o.episode.dr_model, o.episode.models, "wonder-dr.wnn", fingerprint)) {
-        labels.push_back("DR");
-        files.push_back(file_of(o.episode.dr_model, "wonder-dr.wnn"));
-        bundles.push_back(*b);
+    using wonder::harness::ModelRole;
+    for (const auto& [label, role] :
+         {std::pair{"JEPA", ModelRole::wonder}, std::pair{"DR", ModelRole::direct_ranking}}) {
+        if (auto b = load_learned(o.episode, role, fingerprint)) {
+            labels.push_back(label);
+            files.push_back(o.episode.model_path(role).string());
+            bundles.push_back(*b);
+        }
     }
     if (bundles.empty()) {
         fail(ErrorCode::invalid_argument,
@@ -217,7 +212,6 @@ SweepOutputs write_recall_outputs(const std::filesystem::path& out,
                                   const Json& id,
                                   const ItemResults& results) {
     using namespace wonder::training;
-    namespace fs = std::filesystem;
     std::vector<RecallRecord> records;
     for (const auto& [k, result] : results) {
         for (const auto& row : result.at("records")) {

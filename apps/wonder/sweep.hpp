@@ -179,9 +179,7 @@ inline Json model_digests(const EpisodeOptions& e, const std::vector<std::string
         const bool wanted =
             all || std::any_of(methods.begin(), methods.end(),
                                [&](const std::string& m) { return model_role_of(m) == f.role; });
-        const std::string& option = e.model_option(f.role);
-        const std::filesystem::path path = option.empty() ? std::filesystem::path(e.models) / f.file
-                                                          : std::filesystem::path(option);
+        const std::filesystem::path path = e.model_path(f.role);
         if (wanted && std::filesystem::exists(path)) {
             models[std::string(f.key)] = file_digest(path);
         }
