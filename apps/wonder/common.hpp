@@ -30,6 +30,7 @@
 #ifdef WONDER_HAVE_LEARNED
 #include <wonder/harness/fingerprint.hpp>
 #include <wonder/harness/learned_methods.hpp>
+#include <wonder/harness/onboard_oracle.hpp>
 #endif
 
 namespace wonder_cli {
@@ -463,6 +464,7 @@ inline MethodRegistry method_registry(const EpisodeOptions& o, double cell = 2.0
         o, ModelRole::magi, fingerprint,
         [](const std::filesystem::path& p) { return wonder::harness::load_magi_bundle(p); });
     wonder::harness::add_learned_methods(registry, files);
+    wonder::harness::add_onboard_oracle_methods(registry);
 #else
     if (!o.model.empty() || !o.stage2_model.empty() || !o.dr_model.empty() ||
         !o.mappo_model.empty() || !o.magi_model.empty()) {

@@ -4,29 +4,44 @@
 //! constraint C = 1), decided from the UavView, the committed context and the A2A link model of
 //! the static map, with no oracle.
 //!
-//! The rule keeps a spanning tree of the A2A graph towards the roots (the routing tree of
-//! uav_view.hpp) intact through the synchronisation period. A candidate of UAV i is admissible
-//! when at every step s = 1..H of it:
-//! - a root (hop 0) stays within the backhaul radius;
-//! - a UAV with a parent keeps its link to the parent at the parent's position at step s;
-//! - it keeps its link to each child (a neighbour that routes through i) at the child's position
-//!   at step s.
-//! A neighbour's position at step s is on its planned trajectory when i knows one (a commit in
-//! the context, or a decided fallback; the context carries both) and its current position
-//! otherwise. A UAV with no path to a root is not constrained.
+//! The rule keeps every UAV anchored: linked, at every step s = 1..H, to a UAV of a lower hop
+//! count (the routing state of uav_view.hpp at the start of the period), so that by induction
+//! on the hop count every UAV reaches a root at every step. A UAV has decided once its plan is
+//! known (a commit, or an announced fallback; the context carries both); a decided UAV's
+//! positions are final. A candidate of UAV i is admissible when at every step s of it:
+//! - (roots) i, a root (hop 0), stays within the backhaul radius, or is linked to a decided
+//!   root neighbour that is within it at step s;
+//! - (upward) i, not a root, is linked to its parent (at its planned position when it has
+//!   decided, else where it is), or to a decided neighbour of a lower hop count than i's;
+//! - (children) each child c of i (a neighbour that routes through i; at its planned position
+//!   when it has decided, else where it is) is linked to i, or to a decided neighbour of i of a
+//!   lower hop count than c's.
+//! A candidate that hovers is always admissible. A UAV with no path to a root is not
+//! constrained.
 //!
-//! Why it holds for the whole swarm: every tree edge is checked by whichever of its two UAVs
-//! decides later, against the other's final plan, and the earlier one checked it against the
-//! later one hovering, which the later one can always fall back to. Commits of one round are
-//! more than K_dep >= 1 subgraph hops apart (the commit rule), so two UAVs of one tree edge never
-//! commit in the same round; the planner (planner.hpp) lets uncommitted UAVs choose their
-//! fallbacks root-first (by hop count, then id), each knowing its parent's. So if every UAV
-//! reaches a root at the start of the period, every UAV reaches one at every step of it, and
-//! hovering is always admissible. Links are the simulator's A2A model exactly (same map, same
-//! code), so the guarantee is the simulator's C = 1, tested in tests/onboard and in episodes.
+//! Why it holds for the whole swarm: take a UAV u and its parent p. If p decides after u, p's
+//! children rule anchors u's final plan, by p itself or by a decided UAV (final positions). If p
+//! decides first, p's children rule anchors u hovering, and when u decides its upward rule
+//! anchors its final plan by p's final plan or by a decided UAV; hovering stays anchored as p
+//! left it, which is why it is always admissible even when u cannot see the anchor p relied on.
+//! An undecided UAV other than the parent is never relied on (it may still move), and a decided
+//! one never moves again. So at every step every non-root UAV is linked to a lower-hop UAV and
+//! every root is within the radius or linked to a root that is: every UAV reaches a root.
+//! Decisions of two neighbours are never simultaneous: commits of one round are more than
+//! K_dep >= 1 subgraph hops apart (the commit rule), and the planner (planner.hpp) lets
+//! uncommitted UAVs choose their fallbacks one after the other, root-first (by hop count, then
+//! id), each knowing the choices of its neighbours. Links are the simulator's A2A model exactly
+//! (same map, same code), so the guarantee is the simulator's C = 1, tested in tests/onboard and
+//! in episodes.
+//!
+//! The rule before 2026-12-25 kept the routing tree itself (the parent link and every child link
+//! at every step), a special case of this one: it refused a move that left a child to another
+//! decided neighbour, and a child that moved to a decided neighbour away from its parent.
+//! harness/onboard_oracle.hpp measured what that cost with exact scores (docs/learning.md).
 #ifndef WONDER_ONBOARD_LINK_GUARD_HPP
 #define WONDER_ONBOARD_LINK_GUARD_HPP
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -71,6 +86,7 @@ inline void admissible_candidates(const UavView& view,
     if (view.hops == unreachable) {
         return;
     }
+    const std::size_t h = map.params().mobility.horizon;
     const auto plan_of = [&](AgentId j) -> const swarm::Trajectory* {
         const swarm::Trajectory* found = nullptr;
         for (const auto& c : context) {
@@ -80,12 +96,52 @@ inline void admissible_candidates(const UavView& view,
         }
         return found;
     };
-    // The tree neighbours this UAV must stay linked to, with their positions over the period.
-    std::vector<std::vector<swarm::LatticePoint>> partners;
+    // Per step, the positions this UAV may be anchored to, and for each child whether a decided
+    // neighbour already anchors it (then this UAV need not).
+    std::vector<std::vector<swarm::LatticePoint>> anchors(h);
+    std::vector<std::vector<swarm::LatticePoint>> decided;  // positions of decided neighbours
+    std::vector<std::uint32_t> decided_hops;
     for (const NeighbourState& n : view.neighbours) {
-        if (n.id == view.parent || n.parent == view.id) {
-            partners.push_back(planned_positions(map, n.point, plan_of(n.id)));
+        const swarm::Trajectory* plan = plan_of(n.id);
+        if (plan != nullptr && n.hops != unreachable) {
+            decided.push_back(planned_positions(map, n.point, plan));
+            decided_hops.push_back(n.hops);
         }
+    }
+    for (const NeighbourState& n : view.neighbours) {
+        const swarm::Trajectory* plan = plan_of(n.id);
+        const bool eligible =
+            view.root() ? (plan != nullptr && n.hops == 0)
+                        : (n.id == view.parent || (plan != nullptr && n.hops < view.hops));
+        if (!eligible) {
+            continue;
+        }
+        const auto at = planned_positions(map, n.point, plan);
+        for (std::size_t s = 0; s < h; ++s) {
+            // A root anchors another root only while it is within the backhaul radius itself.
+            if (!view.root() || map.is_root(at[s])) {
+                anchors[s].push_back(at[s]);
+            }
+        }
+    }
+    struct Child {
+        std::vector<swarm::LatticePoint> at;
+        std::vector<std::uint8_t> covered;  // per step: a decided lower-hop neighbour anchors it
+    };
+    std::vector<Child> children;
+    for (const NeighbourState& n : view.neighbours) {
+        if (n.parent != view.id) {
+            continue;
+        }
+        Child c{planned_positions(map, n.point, plan_of(n.id)), std::vector<std::uint8_t>(h, 0)};
+        for (std::size_t s = 0; s < h; ++s) {
+            for (std::size_t d = 0; d < decided.size() && c.covered[s] == 0; ++d) {
+                if (decided_hops[d] < n.hops && map.link_up(decided[d][s], c.at[s])) {
+                    c.covered[s] = 1;
+                }
+            }
+        }
+        children.push_back(std::move(c));
     }
     for (std::size_t k = 0; k < candidates.size(); ++k) {
         const auto path = map.lattice().follow(view.point, candidates[k]);
@@ -93,13 +149,20 @@ inline void admissible_candidates(const UavView& view,
             out[k] = 0;
             continue;
         }
+        if (std::all_of(path->begin(), path->end(),
+                        [&](const swarm::LatticePoint& p) { return p == view.point; })) {
+            continue;  // hovering keeps every link as it is (file comment)
+        }
         bool ok = true;
         for (std::size_t s = 0; s < path->size() && ok; ++s) {
-            if (view.root()) {
-                ok = map.is_root((*path)[s]);
-            }
-            for (const auto& partner : partners) {
-                ok = ok && map.link_up((*path)[s], partner[std::min(s, partner.size() - 1)]);
+            const swarm::LatticePoint p = (*path)[s];
+            const auto& here = anchors[std::min(s, h - 1)];
+            const bool linked_up = std::any_of(here.begin(), here.end(),
+                                               [&](const auto& a) { return map.link_up(p, a); });
+            ok = view.root() ? (map.is_root(p) || linked_up) : linked_up;
+            for (const Child& c : children) {
+                const std::size_t cs = std::min(s, c.at.size() - 1);
+                ok = ok && (c.covered[cs] == 1 || map.link_up(p, c.at[cs]));
             }
         }
         out[k] = ok ? 1 : 0;

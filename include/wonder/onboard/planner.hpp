@@ -4,13 +4,15 @@
 //! with a world model and an election, then the fallbacks of the UAVs left uncommitted.
 //!
 //! 1. Negotiation (wonder::Negotiator) on the OnboardEnvironment with the world model behind the
-//!    link guard (link_guard.hpp: a candidate that would cut the UAV's routing-tree links is
-//!    excluded, so it is never proposed) and the given election Policy.
+//!    link guard (link_guard.hpp: a candidate that would leave this UAV or one of its children
+//!    without a link to a lower hop count is excluded, so it is never proposed) and the given
+//!    election Policy.
 //! 2. Fallbacks. A UAV that did not commit takes its best local proposal under the commits it
 //!    knows (the paper's joint plan, `subsec:wonder_overview`), with one change that keeps the
 //!    guard's guarantee: the uncommitted UAVs choose root-first, by hop count then id, and each
 //!    announces its choice to its neighbours (one announcement packet, counted in the traffic),
-//!    so a UAV's link check sees the plan its parent has just chosen. A UAV's context for its
+//!    so a UAV's link check sees the plans its parent and the other lower-hop neighbours have just
+//!    chosen. A UAV's context for its
 //!    fallback is the commits within K_dep subgraph hops (what the protocol told it) plus the
 //!    announced fallbacks of its neighbours.
 //! The planner is a function of the views, the messages and the seed: it never sees a radio
