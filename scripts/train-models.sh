@@ -6,7 +6,9 @@
 #   models/mappo.wnn           PPO, on-policy's MAPPO defaults       (mappo)
 #   models/magi.wnn            PPO with one-hop messages and the GIB term (magi)
 # The shipped configurations are WONDER_TRAIN_ARGS and WONDER_POLICY_ARGS below (docs/learning.md
-# gives their times and memory on this 2-core machine). Everything resumes: rerun the same command after an
+# gives their times and memory on this 2-core machine). The WONDER files now in models/ were
+# trained before the anchored link guard of 2026-12-25 (commit aa9ac38 reproduces them; see
+# docs/learning.md, "Shipped models"). Everything resumes: rerun the same command after an
 # interruption and finished sample files and stage outputs are reused (delete train-out/ to
 # start over); a resumed run gives the same files as an uninterrupted one.
 #   bash scripts/train-models.sh                                        # the shipped models

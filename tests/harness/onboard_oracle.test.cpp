@@ -54,7 +54,7 @@ TEST_CASE("the on-board oracle scores each candidate by the exact change of J") 
     CHECK(model.evaluations() > 0);
 }
 
-TEST_CASE("the on-board oracle methods run episodes; the guarded one keeps C = 1") {
+TEST_CASE("the on-board oracle methods run episodes, and the guarded one keeps C = 1") {
     swarm::MethodRegistry registry = swarm::builtin_methods();
     add_onboard_oracle_methods(registry);
     swarm::EpisodeConfig config;
