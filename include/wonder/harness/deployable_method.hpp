@@ -66,6 +66,23 @@ namespace wonder::harness {
     return onboard;
 }
 
+//! The static map of the simulator a method decides in, made on the first decision and again
+//! when the method is handed another simulator.
+class StaticMapCache {
+public:
+    [[nodiscard]] const onboard::StaticMap& of(const swarm::RadioEnvironment& env) {
+        if (!map_ || &env != env_) {
+            map_ = static_map_of(env);
+            env_ = &env;
+        }
+        return *map_;
+    }
+
+private:
+    std::unique_ptr<onboard::StaticMap> map_;
+    const swarm::RadioEnvironment* env_ = nullptr;
+};
+
 //! The simulator's record of an on-board plan: the plan, its H steps and what the negotiation
 //! did. No plan was evaluated to decide.
 [[nodiscard]] inline swarm::Decision decision_of(const onboard::OnboardPlan& plan,
@@ -97,11 +114,7 @@ public:
 
     [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
                                          const swarm::DecisionContext& ctx) override {
-        if (!map_ || &env != env_) {
-            map_ = static_map_of(env);
-            env_ = &env;
-        }
-        const onboard::OnboardEnvironment onboard = onboard_view_of(env, *map_);
+        const onboard::OnboardEnvironment onboard = onboard_view_of(env, maps_.of(env));
         last_ = planner_->plan(onboard, ctx.seed);
         return decision_of(last_, env);
     }
@@ -111,8 +124,7 @@ public:
 
 private:
     std::unique_ptr<Planner> planner_;
-    std::unique_ptr<onboard::StaticMap> map_;
-    const swarm::RadioEnvironment* env_ = nullptr;
+    StaticMapCache maps_;
     onboard::OnboardPlan last_;
 };
 

@@ -12,8 +12,9 @@
 //! the guard, which shows what the guard alone costs (connectivity then is not kept).
 //!
 //! The scores come from swarm::ConnectivityOracle over the simulator, for the same UAV,
-//! candidates and committed context the on-board planner asks about, as the stage-3 labeller
-//! does (training/labelling.hpp). The planner itself still sees only the on-board views.
+//! candidates and committed context the on-board planner asks about (OnboardOracleModel, which
+//! the stage-3 labeller of training/labelling.hpp also asks on the side). The planner itself
+//! still sees only the on-board views.
 #ifndef WONDER_HARNESS_ONBOARD_ORACLE_HPP
 #define WONDER_HARNESS_ONBOARD_ORACLE_HPP
 
@@ -76,11 +77,7 @@ public:
 
     [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
                                          const swarm::DecisionContext& ctx) override {
-        if (!map_ || &env != env_) {
-            map_ = static_map_of(env);
-            env_ = &env;
-        }
-        const onboard::OnboardEnvironment onboard = onboard_view_of(env, *map_);
+        const onboard::OnboardEnvironment onboard = onboard_view_of(env, maps_.of(env));
         const OnboardOracleModel model(env);
         onboard::OnboardPlanner<OnboardOracleModel, reference::GreedyPolicy> planner(
             model, reference::GreedyPolicy{}, options_);
@@ -91,8 +88,7 @@ public:
 
 private:
     onboard::PlannerOptions options_;
-    std::unique_ptr<onboard::StaticMap> map_;
-    const swarm::RadioEnvironment* env_ = nullptr;
+    StaticMapCache maps_;
 };
 
 //! Registers `wonder-oracle-onboard` and `wonder-oracle-onboard-unguarded` (file comment).

@@ -96,47 +96,50 @@ inline void admissible_candidates(const UavView& view,
         }
         return found;
     };
-    // Per step, the positions this UAV may be anchored to, and for each child whether a decided
-    // neighbour already anchors it (then this UAV need not).
-    std::vector<std::vector<swarm::LatticePoint>> anchors(h);
-    std::vector<std::vector<swarm::LatticePoint>> decided;  // positions of decided neighbours
-    std::vector<std::uint32_t> decided_hops;
+    // Each neighbour's positions over the period (on its plan when it has decided, else where
+    // it is), parallel to view.neighbours.
+    std::vector<std::vector<swarm::LatticePoint>> at;
+    std::vector<std::uint8_t> decided;
+    at.reserve(view.neighbours.size());
     for (const NeighbourState& n : view.neighbours) {
         const swarm::Trajectory* plan = plan_of(n.id);
-        if (plan != nullptr && n.hops != unreachable) {
-            decided.push_back(planned_positions(map, n.point, plan));
-            decided_hops.push_back(n.hops);
-        }
+        at.push_back(planned_positions(map, n.point, plan));
+        decided.push_back(plan != nullptr && n.hops != unreachable ? 1 : 0);
     }
-    for (const NeighbourState& n : view.neighbours) {
-        const swarm::Trajectory* plan = plan_of(n.id);
+    // Per step, the positions this UAV may be anchored to.
+    std::vector<std::vector<swarm::LatticePoint>> anchors(h);
+    for (std::size_t j = 0; j < view.neighbours.size(); ++j) {
+        const NeighbourState& n = view.neighbours[j];
         const bool eligible =
-            view.root() ? (plan != nullptr && n.hops == 0)
-                        : (n.id == view.parent || (plan != nullptr && n.hops < view.hops));
+            view.root() ? (decided[j] == 1 && n.hops == 0)
+                        : (n.id == view.parent || (decided[j] == 1 && n.hops < view.hops));
         if (!eligible) {
             continue;
         }
-        const auto at = planned_positions(map, n.point, plan);
         for (std::size_t s = 0; s < h; ++s) {
             // A root anchors another root only while it is within the backhaul radius itself.
-            if (!view.root() || map.is_root(at[s])) {
-                anchors[s].push_back(at[s]);
+            if (!view.root() || map.is_root(at[j][s])) {
+                anchors[s].push_back(at[j][s]);
             }
         }
     }
+    // Each child, and per step whether a decided neighbour of a lower hop count than the
+    // child's already anchors it (then this UAV need not).
     struct Child {
-        std::vector<swarm::LatticePoint> at;
-        std::vector<std::uint8_t> covered;  // per step: a decided lower-hop neighbour anchors it
+        const std::vector<swarm::LatticePoint>* at;
+        std::vector<std::uint8_t> covered;
     };
     std::vector<Child> children;
-    for (const NeighbourState& n : view.neighbours) {
+    for (std::size_t j = 0; j < view.neighbours.size(); ++j) {
+        const NeighbourState& n = view.neighbours[j];
         if (n.parent != view.id) {
             continue;
         }
-        Child c{planned_positions(map, n.point, plan_of(n.id)), std::vector<std::uint8_t>(h, 0)};
+        Child c{&at[j], std::vector<std::uint8_t>(h, 0)};
         for (std::size_t s = 0; s < h; ++s) {
-            for (std::size_t d = 0; d < decided.size() && c.covered[s] == 0; ++d) {
-                if (decided_hops[d] < n.hops && map.link_up(decided[d][s], c.at[s])) {
+            for (std::size_t d = 0; d < view.neighbours.size() && c.covered[s] == 0; ++d) {
+                if (decided[d] == 1 && view.neighbours[d].hops < n.hops &&
+                    map.link_up(at[d][s], at[j][s])) {
                     c.covered[s] = 1;
                 }
             }
@@ -161,8 +164,8 @@ inline void admissible_candidates(const UavView& view,
                                                [&](const auto& a) { return map.link_up(p, a); });
             ok = view.root() ? (map.is_root(p) || linked_up) : linked_up;
             for (const Child& c : children) {
-                const std::size_t cs = std::min(s, c.at.size() - 1);
-                ok = ok && (c.covered[cs] == 1 || map.link_up(p, c.at[cs]));
+                const std::size_t cs = std::min(s, h - 1);
+                ok = ok && (c.covered[cs] == 1 || map.link_up(p, (*c.at)[cs]));
             }
         }
         out[k] = ok ? 1 : 0;

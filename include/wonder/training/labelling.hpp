@@ -29,13 +29,13 @@
 #include <wonder/core/params.hpp>
 #include <wonder/error.hpp>
 #include <wonder/harness/deployable_method.hpp>
+#include <wonder/harness/onboard_oracle.hpp>
 #include <wonder/negotiation/negotiate.hpp>
 #include <wonder/nn/jepa.hpp>
 #include <wonder/onboard/onboard_environment.hpp>
 #include <wonder/onboard/planner.hpp>
 #include <wonder/onboard/world_model.hpp>
 #include <wonder/physics/metrics.hpp>
-#include <wonder/reference/oracle_model.hpp>
 #include <wonder/swarm/methods.hpp>
 #include <wonder/swarm/radio_environment.hpp>
 #include <wonder/training/sample_file.hpp>
@@ -108,22 +108,14 @@ public:
                std::span<const Commit<swarm::Trajectory>> context,
                CandidateScores& out) const {
         inner_->score(view, context, out);
-        const auto& candidates = env_->candidates(view.agent);
-        const AgentView<swarm::RadioEnvironment> truth{
-            view.agent,
-            view.subgraph,
-            std::span<const swarm::Trajectory>(candidates.data(), candidates.size()),
-            view.neighbours,
-            {}};
-        exact_.reset(candidates.size(), oracle_.latent_dim(), physics::metric_count);
-        oracle_.score(truth, context, exact_);
+        oracle_.score(view, context, exact_);  // its delta() are the exact Delta mu
         sink_->record(env_->positions(), view.agent, context, exact_);
     }
 
 private:
     const Inner* inner_;
-    swarm::RadioEnvironment* env_;
-    reference::OracleModel<swarm::RadioEnvironment> oracle_;
+    const swarm::RadioEnvironment* env_;
+    harness::OnboardOracleModel oracle_;
     LabelSink* sink_;
     mutable CandidateScores exact_;
 };
@@ -171,11 +163,8 @@ public:
 
     [[nodiscard]] swarm::Decision decide(swarm::RadioEnvironment& env,
                                          const swarm::DecisionContext& ctx) override {
-        if (!map_) {
-            map_ = harness::static_map_of(env);
-        }
         sink_->state = static_cast<std::uint32_t>(ctx.decision);
-        const onboard::OnboardEnvironment onboard = harness::onboard_view_of(env, *map_);
+        const onboard::OnboardEnvironment onboard = harness::onboard_view_of(env, maps_.of(env));
         const OracleLabeller<onboard::LearnedWorldModel> labelled(model_, env, *sink_);
         onboard::OnboardPlanner<OracleLabeller<onboard::LearnedWorldModel>, Pol> planner(
             labelled, policy_, options_);
@@ -187,7 +176,7 @@ private:
     Pol policy_;
     onboard::PlannerOptions options_;
     LabelSink* sink_;
-    std::unique_ptr<onboard::StaticMap> map_;
+    harness::StaticMapCache maps_;
 };
 
 }  // namespace wonder::training
